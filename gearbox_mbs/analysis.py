@@ -1,0 +1,712 @@
+"""Signal analysis of gear-vibration records: spectra, mesh lines and condition indicators.
+
+Pure numpy/scipy, in the style of ``scipy.signal``: small functions, arrays in, arrays out, no
+simulation objects and no file I/O. Frequencies are in Hz, sample rates in Hz, and amplitudes in the
+unit of the input signal (m, m/s, m/s^2, N, ...), whatever it is.
+
+Conventions
+-----------
+* A *record* ``x`` is a 1-D array of ``n`` samples taken at a uniform ``sample_rate_hz``.
+* Spectra are one-sided and amplitude-correct: a sinusoid ``A sin(2 pi f t)`` shows a peak of height
+  ``A`` (not ``A/2``, not a power, not a density).
+* Lines of a gearbox: mesh harmonics ``n*fm``, their sidebands ``n*fm +/- j*fr`` and shaft harmonics
+  ``m*fr``, with ``fm`` the tooth-mesh frequency and ``fr`` a shaft rotation frequency.
+
+Resolution rule of thumb: with a Hann window a line leaks into neighbours about
+``1 / (pi d (d^2 - 1))`` of its amplitude at ``d`` bins, so a sideband 10 times weaker than its
+carrier is read to about 1 % only if it lies at least ~8 bins away. For the shaft-rate sidebands
+``fm +/- fr`` that means records of ``T >= 8 / fr`` seconds (about 2.4 s for a 3.4 Hz input shaft).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+import scipy.signal
+
+__all__ = [
+    "amplitude_spectrum",
+    "peak_near",
+    "mesh_peaks",
+    "rms",
+    "kurtosis",
+    "fm0",
+    "difference_signal",
+    "residual_signal",
+    "fm4",
+    "na4",
+    "sideband_energy_ratio",
+    "condition_indicators",
+]
+
+# Two Hann lines closer than this (in bins) overlap in their main lobes (+/-2 bins each), so their
+# amplitudes cannot be read separately to better than a few per cent.
+_MIN_RESOLVED_SPACING_BINS = 4.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Spectrum and peaks
+# ---------------------------------------------------------------------------------------------
+
+def amplitude_spectrum(signal, sample_rate_hz, window="hann"):
+    """One-sided amplitude spectrum, corrected for the window's coherent gain.
+
+    Parameters
+    ----------
+    signal : array_like, shape (..., n)
+        Record(s) in any unit ``U``; the transform runs along the last axis.
+    sample_rate_hz : float
+        Sampling rate in Hz.
+    window : str, tuple or array_like of shape (n,), optional
+        Anything ``scipy.signal.get_window`` accepts (default ``"hann"``), or the window samples.
+        Named windows are generated DFT-periodic (``fftbins=True``), for which the Hann
+        interpolation in :func:`peak_near` is exact.
+
+    Returns
+    -------
+    freqs_hz : ndarray, shape (n // 2 + 1,)
+        Bin frequencies in Hz, spacing ``sample_rate_hz / n``.
+    amplitude : ndarray, shape (..., n // 2 + 1)
+        Peak amplitude in ``U``: a sinusoid of amplitude ``A`` whose frequency falls on a bin gives
+        ``A`` at that bin. The mean of each record is removed first, so bin 0 is ~0.
+
+    Notes
+    -----
+    ``amplitude = 2 |rfft(w (x - mean x))| / sum(w)``; the DC bin and, for even ``n``, the Nyquist
+    bin are not doubled because they have no negative-frequency twin. Dividing by ``sum(w)`` (the
+    coherent gain times ``n``) makes the height independent of the window and of ``n``. An off-bin
+    sinusoid reads low (up to 15 % for Hann, "scalloping"); :func:`peak_near` corrects that.
+    """
+    x = np.asarray(signal, dtype=float)
+    if x.ndim == 0 or x.shape[-1] < 2:
+        raise ValueError("signal needs at least 2 samples along its last axis")
+    if not np.isfinite(sample_rate_hz) or sample_rate_hz <= 0:
+        raise ValueError("sample_rate_hz must be a positive finite number")
+    n = x.shape[-1]
+    w = _window_samples(window, n)
+    x = x - x.mean(axis=-1, keepdims=True)
+    spec = np.abs(np.fft.rfft(x * w, axis=-1)) / np.sum(w)
+    spec[..., 1:] *= 2.0
+    if n % 2 == 0:
+        spec[..., -1] /= 2.0
+    freqs = np.fft.rfftfreq(n, d=1.0 / sample_rate_hz)
+    return freqs, spec
+
+
+def peak_near(freqs, amp, target_hz, tolerance_hz, window="hann"):
+    """Largest spectral line within ``target_hz +/- tolerance_hz``.
+
+    Parameters
+    ----------
+    freqs : array_like, shape (m,)
+        Uniformly spaced bin frequencies in Hz, as returned by :func:`amplitude_spectrum`.
+    amp : array_like, shape (m,)
+        Amplitude spectrum in ``U``, as returned by :func:`amplitude_spectrum`.
+    target_hz : float
+        Expected line frequency in Hz.
+    tolerance_hz : float
+        Half-width of the search band in Hz (bins with ``|f - target_hz| <= tolerance_hz``).
+    window : str, optional
+        The window the spectrum was computed with. For ``"hann"`` (the default) the peak is refined;
+        for any other window the raw bin is returned.
+
+    Returns
+    -------
+    frequency_hz : float
+        Frequency of the peak in Hz: interpolated for Hann, else the bin frequency.
+    amplitude : float
+        Amplitude in ``U``: scalloping-corrected for Hann, else the bin height.
+        Both are ``nan`` when no bin lies inside the band (band outside the spectrum, or narrower
+        than a bin and between two bins) or ``target_hz`` is not finite.
+
+    Notes
+    -----
+    Hann refinement (two-bin interpolation of Grandke, IEEE Trans. Instrum. Meas. 32 (1983)
+    350-355): for a DFT-periodic Hann window the normalised response to a sinusoid at ``delta``
+    bins from bin ``k`` is ``W(delta) = sinc(delta) / (1 - delta^2)``, so the ratio of the larger
+    neighbour to the peak bin, ``alpha = |X[k+-1]| / |X[k]|``, gives
+    ``delta = (2 alpha - 1) / (alpha + 1)`` in ``[0, 1/2]`` and the amplitude ``|X[k]| / W(delta)``.
+    This is exact for an isolated sinusoid up to the leakage of the other lines and of the
+    negative-frequency image (both below 0.1 % once lines are >= 8 bins apart and above ~5 bins
+    from DC); parabolic interpolation of the magnitude would leave errors of a few per cent.
+    The refinement is applied only when the largest in-band bin is a local maximum: a bin that is
+    highest only because it is on the skirt of a stronger line outside the band is reported as is.
+    """
+    f, a, _ = _peak_in_band(freqs, amp, target_hz, tolerance_hz, window)
+    return f, a
+
+
+def mesh_peaks(freqs, amp, mesh_frequencies_hz: Mapping[int, float],
+               shaft_frequencies_hz: Mapping[int, float], harmonics: int = 3,
+               stage_shafts: Mapping[int, Sequence[int]] | None = None, *,
+               sideband_orders: int = 1, window="hann"):
+    """Mesh harmonics and their shaft-rate sidebands, labelled, read off an amplitude spectrum.
+
+    Parameters
+    ----------
+    freqs, amp : array_like, shape (m,)
+        Spectrum from :func:`amplitude_spectrum` (Hz, ``U``).
+    mesh_frequencies_hz : dict {stage: fm}
+        Mesh frequency of each stage in Hz, e.g. ``{1: fm1, 2: fm2}``.
+    shaft_frequencies_hz : dict {shaft: fr}
+        Rotation frequency of each shaft in Hz, e.g. ``{1: fr1, 2: fr2, 3: fr3}``.
+    harmonics : int, optional
+        Number of mesh harmonics per stage, ``n = 1 .. harmonics`` (default 3).
+    stage_shafts : dict {stage: (shaft, ...)}, optional
+        Shafts carrying the gears of each stage, whose rates make that stage's sidebands.
+        Default: the chain of a multi-stage gearbox, ``{s: (s, s + 1)}``.
+    sideband_orders : int, optional
+        Sideband orders ``j = 1 .. sideband_orders`` on each side (default 1).
+    window : str, optional
+        Window of the spectrum, passed to :func:`peak_near`.
+
+    Returns
+    -------
+    peaks : list of dict
+        In the order stage, harmonic, then carrier, then for each shaft of the stage the upper and
+        lower sideband (``j`` ascending). Each dict has
+
+        * ``label`` : ``"2fm1"`` (2nd harmonic of stage 1), ``"2fm1+fr2"``, ``"2fm1-fr2"``,
+          ``"1fm1+2fr1"`` (order ``j = 2``), ...
+        * ``expected_hz`` : the kinematic frequency in Hz,
+        * ``frequency_hz``, ``amplitude`` : from :func:`peak_near` (Hz, ``U``), ``nan`` when the
+          line is at or below 0 Hz or beyond the spectrum,
+        * ``tolerance_hz`` : half-width of the band that was searched.
+
+    Notes
+    -----
+    Tolerance: each line is searched within ``min(0.4 * s, 2 df)`` of its expected frequency,
+    where ``s`` is the distance to the nearest *other* line of the returned set and ``df`` the
+    bin spacing. ``0.4 s`` keeps neighbouring bands disjoint with a margin, so a sideband is never
+    read as its carrier or as the sideband of the other shaft (``|fr2 - fr3|`` can be much smaller
+    than either rate); ``2 df`` bounds the band for lines that are far apart, because the
+    kinematic frequency is known to better than a bin and a wider band would only pick up noise.
+    The band is never narrower than ``0.5 df`` so that it always contains the nearest bin.
+    A ``RuntimeWarning`` is issued when two lines are closer than 4 bins: their Hann main lobes
+    overlap and the record is too short to read them separately.
+    """
+    if stage_shafts is None:
+        stage_shafts = {s: (s, s + 1) for s in mesh_frequencies_hz}
+    freqs = np.asarray(freqs, dtype=float)
+    df = _bin_spacing(freqs)
+
+    entries = []
+    for stage, fm in mesh_frequencies_hz.items():
+        shafts = stage_shafts[stage]
+        for n in range(1, int(harmonics) + 1):
+            carrier = n * float(fm)
+            entries.append((f"{n}fm{stage}", carrier))
+            for k in shafts:
+                fr = float(shaft_frequencies_hz[k])
+                for j in range(1, int(sideband_orders) + 1):
+                    order = "" if j == 1 else str(j)
+                    entries.append((f"{n}fm{stage}+{order}fr{k}", carrier + j * fr))
+                    entries.append((f"{n}fm{stage}-{order}fr{k}", carrier - j * fr))
+
+    expected = np.array([e for _, e in entries], dtype=float)
+    tolerances = _band_tolerances(expected, df, freqs[-1])
+    peaks = []
+    for (label, f_exp), tol in zip(entries, tolerances):
+        if f_exp > 0.0:
+            f_pk, a_pk = peak_near(freqs, amp, f_exp, tol, window)
+        else:
+            f_pk, a_pk = np.nan, np.nan
+        peaks.append({"label": label, "frequency_hz": float(f_pk), "amplitude": float(a_pk),
+                      "expected_hz": float(f_exp), "tolerance_hz": float(tol)})
+    return peaks
+
+
+def sideband_energy_ratio(freqs, amp, mesh_frequency_hz, shaft_frequency_hz, n_sidebands=6,
+                          window="hann"):
+    """Sideband Energy Ratio (SER) around the first mesh harmonic.
+
+    Parameters
+    ----------
+    freqs, amp : array_like, shape (m,)
+        Spectrum from :func:`amplitude_spectrum` (Hz, ``U``).
+    mesh_frequency_hz : float
+        Mesh frequency ``fm`` in Hz.
+    shaft_frequency_hz : float
+        Rotation frequency ``fr`` in Hz of the shaft whose gear is watched.
+    n_sidebands : int, optional
+        Number of sideband pairs (default 6, as in the definition).
+    window : str, optional
+        Window of the spectrum, passed to :func:`peak_near`.
+
+    Returns
+    -------
+    ser : float
+        ``sum_{j=1..6} (A(fm + j fr) + A(fm - j fr)) / A(fm)``, dimensionless; ``nan`` if the carrier
+        is not inside the spectrum. Sidebands beyond the spectrum count as 0.
+
+    Notes
+    -----
+    Hanna J., Hatch C., Kalb M., Weiss A., Luo H., "Detection of wind turbine gear tooth defects
+    using sideband energy ratio", GE Energy / Bently Nevada (2011). A healthy mesh has weak
+    sidebands (SER well below 1); a damaged tooth modulates the mesh once per revolution and
+    raises the sidebands relative to the carrier. Amplitudes are read by :func:`peak_near` with
+    the band ``min(0.4 fr, 2 df)`` (at least ``0.5 df``), as in :func:`mesh_peaks`.
+    """
+    freqs = np.asarray(freqs, dtype=float)
+    df = _bin_spacing(freqs)
+    fm = float(mesh_frequency_hz)
+    fr = float(shaft_frequency_hz)
+    if fr / df < _MIN_RESOLVED_SPACING_BINS:
+        _warn_unresolved(fr, df)
+    tol = _clamp_tolerance(0.4 * fr, df)
+    _, a0 = peak_near(freqs, amp, fm, tol, window)
+    if not np.isfinite(a0) or a0 <= 0.0:
+        return np.nan
+    total = 0.0
+    for j in range(1, int(n_sidebands) + 1):
+        for f in (fm + j * fr, fm - j * fr):
+            if f <= 0.0:
+                continue
+            _, a = peak_near(freqs, amp, f, tol, window)
+            if np.isfinite(a):
+                total += a
+    return total / a0
+
+
+# ---------------------------------------------------------------------------------------------
+# Statistical condition indicators
+# ---------------------------------------------------------------------------------------------
+
+def rms(x):
+    """Root-mean-square value of a record about its mean.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Record in ``U``.
+
+    Returns
+    -------
+    rms : float
+        ``sqrt(mean((x - mean x)^2))`` in ``U``.
+
+    Notes
+    -----
+    The textbook definition (Lebold et al. 2000) uses ``x`` itself; accelerometer records have
+    zero mean so the two agree. The mean is removed here because simulated displacement and force
+    records carry a static part (deflection under load) that is not vibration.
+    """
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+
+
+def kurtosis(x):
+    """Normalised fourth central moment (Pearson's kurtosis, 3 for a Gaussian record).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Record in any unit.
+
+    Returns
+    -------
+    kurtosis : float
+        ``n sum (x - mean)^4 / (sum (x - mean)^2)^2``, dimensionless: 3 for Gaussian noise,
+        1.5 for a sinusoid, large for impulsive records. ``nan`` for a constant record.
+
+    Notes
+    -----
+    Biased (moment) estimator, as used for gear diagnostics (Lebold et al. 2000); not the
+    excess kurtosis. For ``n`` independent Gaussian samples its standard error is
+    ``sqrt(24 / n)``.
+    """
+    x = np.asarray(x, dtype=float)
+    d = x - x.mean()
+    m2 = np.mean(d ** 2)
+    if m2 == 0.0:
+        return np.nan
+    return float(np.mean(d ** 4) / m2 ** 2)
+
+
+def fm0(x, sample_rate_hz, mesh_frequency_hz, n_harmonics=3):
+    """FM0: peak-to-peak over the summed amplitudes of the mesh harmonics.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Record in ``U``.
+    sample_rate_hz : float
+        Sampling rate in Hz.
+    mesh_frequency_hz : float
+        Mesh frequency ``fm`` in Hz.
+    n_harmonics : int, optional
+        Mesh harmonics ``fm, 2 fm, ..., n_harmonics fm`` in the sum (default 3); those at or above
+        the Nyquist frequency are left out.
+
+    Returns
+    -------
+    fm0 : float
+        ``(max x - min x) / sum_n A(n fm)``, dimensionless; ``nan`` if no harmonic is below Nyquist.
+        A pure mesh tone gives 2. Heavy wear raises the peak-to-peak without raising the mesh
+        lines and so raises FM0; a localised fault raises it through the peaks.
+
+    Notes
+    -----
+    Stewart R.M., "Some useful data analysis techniques for gearbox diagnostics", Report
+    MHM/R/10/77, ISVR, University of Southampton (1977); Lebold et al. (2000). The amplitudes come
+    from a Hann spectrum with :func:`peak_near` refinement in a band of one bin around each
+    harmonic (the kinematic frequency is known to a fraction of a bin, and shaft-rate sidebands
+    are further away than one bin for any record long enough to resolve them).
+    """
+    x = np.asarray(x, dtype=float)
+    freqs, amp = amplitude_spectrum(x, sample_rate_hz)
+    df = freqs[1] - freqs[0]
+    total = 0.0
+    found = False
+    for n in range(1, int(n_harmonics) + 1):
+        f = n * float(mesh_frequency_hz)
+        if f >= freqs[-1]:
+            break
+        _, a = peak_near(freqs, amp, f, df)
+        if np.isfinite(a):
+            total += a
+            found = True
+    if not found or total <= 0.0:
+        return np.nan
+    return float((x.max() - x.min()) / total)
+
+
+def difference_signal(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics=3,
+                      n_sidebands=1, *, n_shaft_harmonics=3, extra_lines_hz=(), prefit=True,
+                      half_width_bins=1.5):
+    """Difference signal: the record without its regular meshing content.
+
+    Removes the mesh harmonics ``n fm`` (``n = 1..n_harmonics``), their sidebands
+    ``n fm +/- j fr`` (``j = 1..n_sidebands``, each shaft), the shaft harmonics ``m fr``
+    (``m = 1..n_shaft_harmonics``) and any ``extra_lines_hz``, by zeroing the FFT bins around
+    each line.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Record in ``U``.
+    sample_rate_hz : float
+        Sampling rate in Hz.
+    mesh_frequency_hz : float
+        Mesh frequency ``fm`` of the stage in Hz.
+    shaft_frequencies_hz : sequence of float
+        Rotation frequencies in Hz of the shafts of the stage (usually its two shafts).
+    n_harmonics : int or None, optional
+        Mesh harmonics removed (default 3); ``None`` removes every harmonic below Nyquist, as the
+        classical definition on a synchronous average does.
+    n_sidebands : int, optional
+        Sideband orders removed around each harmonic (default 1, Stewart's definition).
+    n_shaft_harmonics : int, optional
+        Shaft harmonics removed, per shaft (default 3: 1x-3x, where unbalance, misalignment and
+        a bent shaft show). Not all of them: everything in a shaft-synchronous record is a shaft
+        harmonic, and removing every one would leave nothing.
+    extra_lines_hz : iterable of float, optional
+        Further lines to remove, in Hz: pass the other stage's mesh harmonics when the record
+        holds both stages, otherwise those tones stay in and drag the kurtosis towards 1.5.
+    prefit : bool, optional
+        If True (default), first subtract a least-squares fit of sinusoids at the lines (each
+        frequency refined on a Hann spectrum), then zero the bins. See Notes.
+    half_width_bins : float, optional
+        Bins with ``|f - line| <= half_width_bins * df`` are zeroed (default 1.5: the 3 or 4 bins
+        nearest the line).
+
+    Returns
+    -------
+    d : ndarray, shape (n,)
+        Difference signal in ``U``, zero mean.
+
+    Notes
+    -----
+    Stewart (1977); Lebold et al. (2000). Plain bin zeroing is exact only when every line falls on
+    a bin, as on a synchronous average of whole revolutions. For an arbitrary record a line
+    between bins leaks over the whole spectrum with a ``1/d`` skirt (rectangular window); zeroing a
+    few bins leaves most of that skirt, which in time is a burst at the record ends, and the
+    kurtosis of a healthy record comes out 10 to 100 instead of 3. Subtracting the fitted
+    sinusoids first removes the line itself, not only its bins; the bin zeroing then removes what
+    the fit left (frequency error, noise under the line), as the definition asks.
+    """
+    lines = _regular_lines(sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics,
+                           n_sidebands, n_shaft_harmonics, extra_lines_hz)
+    return _remove_lines(x, sample_rate_hz, lines, prefit, half_width_bins)
+
+
+def residual_signal(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics=3, *,
+                    n_shaft_harmonics=3, extra_lines_hz=(), prefit=True, half_width_bins=1.5):
+    """Residual signal: the record without mesh harmonics and shaft harmonics (sidebands kept).
+
+    Same parameters, units and method as :func:`difference_signal` with ``n_sidebands=0``: the
+    sidebands stay in, so that their growth shows in :func:`na4`.
+
+    Returns
+    -------
+    r : ndarray, shape (n,)
+        Residual signal in ``U``, zero mean.
+
+    Notes
+    -----
+    Zakrajsek J.J., Townsend D.P., Decker H.J., "An analysis of gear fault detection methods as
+    applied to pitting fatigue failure data", NASA TM-105950 (1993).
+    """
+    lines = _regular_lines(sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics,
+                           0, n_shaft_harmonics, extra_lines_hz)
+    return _remove_lines(x, sample_rate_hz, lines, prefit, half_width_bins)
+
+
+def fm4(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics=3, n_sidebands=1,
+        **kwargs):
+    """FM4: kurtosis of the difference signal.
+
+    Parameters as :func:`difference_signal` (keyword options passed through).
+
+    Returns
+    -------
+    fm4 : float
+        Dimensionless. About 3 when what is left after removing the regular meshing is Gaussian
+        (healthy gear, noise); clearly above 3 when one or a few teeth give impulses.
+
+    Notes
+    -----
+    Stewart (1977); Lebold et al. (2000); Decker H.J., "Crack detection for aerospace quality spur
+    gears", NASA TM-2002-211492 (2002). FM4 detects localised faults (a crack, a spall on one
+    tooth); damage spread over all teeth, like uniform wear, changes the mesh lines more than the
+    difference signal and is better seen by FM0, NA4 or SER.
+    """
+    return kurtosis(difference_signal(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz,
+                                      n_harmonics, n_sidebands, **kwargs))
+
+
+def na4(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics=3,
+        reference_variance=None, **kwargs):
+    """NA4: fourth moment of the residual signal over a (reference) variance squared.
+
+    Parameters
+    ----------
+    x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics
+        As :func:`residual_signal`.
+    reference_variance : float, optional
+        Variance of the residual signal in ``U^2`` to normalise by. Zakrajsek's NA4 for record
+        ``i`` of a run divides by the mean variance of the residuals of records ``1..i``; NA4*
+        (Decker, Handschuh, Zakrajsek, NASA TM-106553, 1994) by that of the healthy baseline.
+        Pass that value to trend a run. ``None`` (default): the record's own variance.
+    **kwargs
+        Passed to :func:`residual_signal`.
+
+    Returns
+    -------
+    na4 : float
+        ``mean((r - mean r)^4) / v^2``, dimensionless. With ``reference_variance=None`` it is the
+        kurtosis of the residual signal (3 for Gaussian): for a single record NA4 reduces to the
+        residual kurtosis. With a reference variance it grows with the residual's energy as well
+        as with its peakiness.
+
+    Notes
+    -----
+    Zakrajsek, Townsend, Decker (1993), NASA TM-105950.
+    """
+    r = residual_signal(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, n_harmonics,
+                        **kwargs)
+    if reference_variance is None:
+        return kurtosis(r)
+    v = float(reference_variance)
+    if not v > 0.0:
+        raise ValueError("reference_variance must be positive")
+    d = r - r.mean()
+    return float(np.mean(d ** 4) / v ** 2)
+
+
+def condition_indicators(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz,
+                         n_harmonics=3, **kwargs):
+    """The standard condition indicators of one gear stage from one record.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Record in ``U``.
+    sample_rate_hz : float
+        Sampling rate in Hz.
+    mesh_frequency_hz : float
+        Mesh frequency of the stage in Hz.
+    shaft_frequencies_hz : sequence of float
+        Rotation frequencies in Hz of the shafts of that stage.
+    n_harmonics : int, optional
+        Mesh harmonics used by FM0 and removed for FM4 and NA4 (default 3).
+    **kwargs
+        Passed to :func:`difference_signal` / :func:`residual_signal` (``n_shaft_harmonics``,
+        ``extra_lines_hz``, ``prefit``, ``half_width_bins``).
+
+    Returns
+    -------
+    indicators : dict of float
+        ``rms`` (``U``), ``kurtosis``, ``fm0``, ``fm4``, ``na4`` (single-record form, i.e. the
+        residual kurtosis), ``ser`` (dimensionless). ``ser`` is the largest SER over the stage's
+        shafts, since each shaft's gear is watched on its own sidebands and an alarm follows the
+        worse one; call :func:`sideband_energy_ratio` for each shaft to have them separately.
+    """
+    x = np.asarray(x, dtype=float)
+    shafts = [float(f) for f in np.atleast_1d(shaft_frequencies_hz)]
+    freqs, amp = amplitude_spectrum(x, sample_rate_hz)
+    with warnings.catch_warnings():
+        # A short record may leave one shaft's sidebands unresolved; SER then still says something
+        # about the other shaft, and the warning is raised once below rather than per shaft.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sers = [sideband_energy_ratio(freqs, amp, mesh_frequency_hz, fr) for fr in shafts]
+    df = freqs[1] - freqs[0]
+    if shafts and min(shafts) / df < _MIN_RESOLVED_SPACING_BINS:
+        _warn_unresolved(min(shafts), df)
+    finite = [s for s in sers if np.isfinite(s)]
+    return {
+        "rms": rms(x),
+        "kurtosis": kurtosis(x),
+        "fm0": fm0(x, sample_rate_hz, mesh_frequency_hz, n_harmonics),
+        "fm4": fm4(x, sample_rate_hz, mesh_frequency_hz, shafts, n_harmonics, 1, **kwargs),
+        "na4": na4(x, sample_rate_hz, mesh_frequency_hz, shafts, n_harmonics, **kwargs),
+        "ser": float(max(finite)) if finite else np.nan,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Internals
+# ---------------------------------------------------------------------------------------------
+
+def _window_samples(window, n):
+    if isinstance(window, (str, tuple)):
+        return scipy.signal.get_window(window, n, fftbins=True)
+    w = np.asarray(window, dtype=float)
+    if w.shape != (n,):
+        raise ValueError(f"window has shape {w.shape}, expected ({n},)")
+    return w
+
+
+def _is_hann(window):
+    return isinstance(window, str) and window.lower() in ("hann", "hanning", "han")
+
+
+def _bin_spacing(freqs):
+    if freqs.ndim != 1 or freqs.size < 2:
+        raise ValueError("freqs must be a 1-D array of at least 2 bins")
+    return float(freqs[1] - freqs[0])
+
+
+def _clamp_tolerance(tol, df):
+    return float(max(min(tol, 2.0 * df), 0.5 * df))
+
+
+def _warn_unresolved(spacing_hz, df):
+    warnings.warn(
+        f"spectral lines {spacing_hz:.4g} Hz apart are within {_MIN_RESOLVED_SPACING_BINS:g} bins "
+        f"(bin {df:.4g} Hz): their amplitudes are biased by leakage; use a record longer than "
+        f"{8.0 / spacing_hz:.3g} s", RuntimeWarning, stacklevel=3)
+
+
+def _band_tolerances(expected, df, f_max):
+    """Per-line half-width: 0.4 x distance to the nearest other line, clamped to [0.5, 2] bins."""
+    tol = np.empty_like(expected)
+    valid = (expected > 0.0) & (expected <= f_max + 2.0 * df)
+    worst = np.inf
+    for i, f in enumerate(expected):
+        others = np.delete(expected, i)
+        others = others[np.isfinite(others)]
+        s = np.min(np.abs(others - f)) if others.size else np.inf
+        tol[i] = _clamp_tolerance(0.4 * s, df)
+        if valid[i]:
+            worst = min(worst, s)
+    if worst / df < _MIN_RESOLVED_SPACING_BINS:
+        _warn_unresolved(worst, df)
+    return tol
+
+
+def _peak_in_band(freqs, amp, target_hz, tolerance_hz, window):
+    """As peak_near, plus whether the Hann interpolation was applied."""
+    freqs = np.asarray(freqs, dtype=float)
+    amp = np.asarray(amp, dtype=float)
+    if freqs.shape != amp.shape or freqs.ndim != 1:
+        raise ValueError("freqs and amp must be 1-D arrays of the same length")
+    if not (np.isfinite(target_hz) and np.isfinite(tolerance_hz)) or tolerance_hz < 0:
+        return np.nan, np.nan, False
+    band = np.flatnonzero(np.abs(freqs - target_hz) <= tolerance_hz)
+    if band.size == 0:
+        return np.nan, np.nan, False
+    k = int(band[np.argmax(amp[band])])
+    a_k = amp[k]
+    if not _is_hann(window) or k == 0 or k == amp.size - 1 or not a_k > 0.0:
+        return float(freqs[k]), float(a_k), False
+    left, right = amp[k - 1], amp[k + 1]
+    if left > a_k or right > a_k:
+        return float(freqs[k]), float(a_k), False
+    side, neighbour = (1.0, right) if right >= left else (-1.0, left)
+    alpha = neighbour / a_k
+    # alpha < 1/2 cannot come from one sinusoid (on-bin gives exactly 1/2): noise or a second
+    # line; clipping keeps the correction within the Hann scalloping range [1, 1.178].
+    delta = float(np.clip((2.0 * alpha - 1.0) / (alpha + 1.0), 0.0, 0.5))
+    gain = np.sinc(delta) / (1.0 - delta ** 2)
+    df = freqs[1] - freqs[0]
+    return float(freqs[k] + side * delta * df), float(a_k / gain), True
+
+
+def _regular_lines(fs, fm, shaft_freqs, n_harmonics, n_sidebands, n_shaft_harmonics, extra):
+    nyq = 0.5 * float(fs)
+    fm = float(fm)
+    shafts = [float(f) for f in np.atleast_1d(shaft_freqs)]
+    if n_harmonics is None:
+        n_harmonics = int(np.floor(nyq / fm))
+    lines = []
+    for n in range(1, int(n_harmonics) + 1):
+        lines.append(n * fm)
+        for fr in shafts:
+            for j in range(1, int(n_sidebands) + 1):
+                lines += [n * fm + j * fr, n * fm - j * fr]
+    for fr in shafts:
+        lines += [m * fr for m in range(1, int(n_shaft_harmonics) + 1)]
+    lines += [float(f) for f in extra]
+    lines = np.unique(np.asarray(lines, dtype=float))
+    return lines[(lines > 0.0) & (lines < nyq)]
+
+
+def _remove_lines(x, fs, lines, prefit, half_width_bins):
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < 4:
+        raise ValueError("x must be a 1-D record of at least 4 samples")
+    n = x.size
+    y = x - x.mean()
+    df = fs / n
+    if prefit and lines.size:
+        y = y - _fit_sinusoids(y, fs, lines)
+    spec = np.fft.rfft(y)
+    freqs = np.fft.rfftfreq(n, d=1.0 / fs)
+    idx = np.searchsorted(freqs, lines)
+    reach = int(np.ceil(half_width_bins)) + 1
+    zero = np.zeros(freqs.size, dtype=bool)
+    zero[0] = True
+    for f, i in zip(lines, idx):
+        lo, hi = max(i - reach, 0), min(i + reach + 1, freqs.size)
+        zero[lo:hi] |= np.abs(freqs[lo:hi] - f) <= half_width_bins * df
+    spec[zero] = 0.0
+    return np.fft.irfft(spec, n)
+
+
+def _fit_sinusoids(y, fs, lines):
+    """Least-squares sum of sinusoids at the lines, frequencies refined on a Hann spectrum."""
+    freqs, amp = amplitude_spectrum(y, fs)
+    df = freqs[1] - freqs[0]
+    # The nominal frequency is only as good as the speed it came from; a line fitted 0.01 bin off
+    # leaves ~3 % of itself behind. The Hann interpolation is good to ~1e-3 bin on a clear peak.
+    tols = _band_tolerances_quiet(lines, df)
+    fit_f = np.array(lines, dtype=float)
+    for i, (f, tol) in enumerate(zip(lines, tols)):
+        f_pk, _, refined = _peak_in_band(freqs, amp, f, tol, "hann")
+        if refined:
+            fit_f[i] = f_pk
+    t = np.arange(y.size) / fs
+    phase = 2.0 * np.pi * np.outer(t, fit_f)
+    basis = np.hstack([np.cos(phase), np.sin(phase)])
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return basis @ coef
+
+
+def _band_tolerances_quiet(lines, df):
+    with warnings.catch_warnings():
+        # Unresolved lines are no problem for the fit: merged lines are removed together.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _band_tolerances(np.asarray(lines, dtype=float), df, np.inf)

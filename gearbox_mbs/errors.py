@@ -1,0 +1,13 @@
+"""Errors the command line turns into one-line messages with exit code 2 (bad input) or 1."""
+
+
+class ConfigError(ValueError):
+    """A bad input value; the message names the key and the allowed range."""
+
+
+class SimulationFailed(RuntimeError):
+    """A run that diverged or failed; `partial` holds what was computed until then."""
+
+    def __init__(self, message, partial=None):
+        super().__init__(message)
+        self.partial = partial

@@ -1,0 +1,167 @@
+"""Tests of user_forces.friction and user_forces.hertz_contact."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from user_forces.friction import (
+    constant_friction_coefficient,
+    contact_kinematics,
+    friction_sign,
+    xu_friction_coefficient,
+)
+from user_forces.hertz_contact import effective_modulus, hertz_line_contact
+
+
+# --- Xu et al. 2007 -------------------------------------------------------
+
+def test_xu_magnitudes_from_checks_md():
+    # Source: /work/shared/CHECKS.md, "Xu et al. EHL friction magnitude".
+    # The published values are rounded to 3 decimals, hence +-0.0006.
+    sr = np.array([0.05, 0.1, 0.2, 0.3, 0.5, 0.8])
+    expected = np.array([0.011, 0.019, 0.028, 0.031, 0.031, 0.027])
+    mu = xu_friction_coefficient(1.0e9, sr, 5.0, 20e-3, 0.01, 0.5e-6)
+    assert mu.shape == sr.shape
+    np.testing.assert_allclose(mu, expected, rtol=0, atol=6e-4)
+
+
+def test_xu_sign_of_sr_and_ve_ignored():
+    mu_pos = xu_friction_coefficient(1.0e9, 0.3, 5.0, 20e-3, 0.01, 0.5e-6)
+    mu_neg = xu_friction_coefficient(1.0e9, -0.3, -5.0, 20e-3, 0.01, 0.5e-6)
+    assert mu_pos == pytest.approx(mu_neg, rel=1e-14)
+
+
+def test_xu_plausible_range():
+    # A moderate gear operating envelope; outside it (e.g. SR -> 0) mu can
+    # legitimately leave 0.01..0.08.
+    grids = np.meshgrid(
+        np.linspace(0.8, 1.6, 5) * 1e9,   # Ph [Pa]
+        np.linspace(0.2, 0.6, 5),         # SR
+        np.linspace(3.0, 15.0, 5),        # Ve [m/s]
+        np.linspace(15, 50, 5) * 1e-3,    # nu0 [Pa s]
+        np.linspace(0.005, 0.03, 4),      # R [m]
+        np.linspace(0.3, 0.6, 4) * 1e-6,  # S [m]
+        indexing="ij")
+    mu = xu_friction_coefficient(*grids)
+    assert mu.shape == grids[0].shape
+    assert np.all(mu >= 0.01) and np.all(mu <= 0.08)
+
+
+def test_xu_zero_cases_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mu = xu_friction_coefficient(
+            np.array([1e9, 0.0, 1e9, 1e9]),
+            np.array([0.0, 0.3, 0.3, 0.3]),
+            np.array([5.0, 5.0, 0.0, 5.0]),
+            20e-3,
+            0.01,
+            0.5e-6)
+    np.testing.assert_array_equal(mu[:3], 0.0)
+    assert mu[3] > 0
+
+
+def test_xu_rejects_bad_inputs():
+    with pytest.raises(ValueError, match="max_pressure_pa"):
+        xu_friction_coefficient(-1.0, 0.3, 5.0, 20e-3, 0.01, 0.5e-6)
+    with pytest.raises(ValueError, match="viscosity_pa_s"):
+        xu_friction_coefficient(1e9, 0.3, 5.0, 0.0, 0.01, 0.5e-6)
+    with pytest.raises(ValueError, match="radius_m"):
+        xu_friction_coefficient(1e9, 0.3, 5.0, 20e-3, 0.0, 0.5e-6)
+
+
+# --- Kinematics and sign reversal on a real gear pair ---------------------
+
+def _spur_pair():
+    """20/40 teeth, module 4 mm, 20 deg, standard addendum: a real gear pair."""
+    m, z1, z2, alpha = 4e-3, 20, 40, np.deg2rad(20.0)
+    r1, r2 = z1 * m / 2, z2 * m / 2
+    rb1, rb2 = r1 * np.cos(alpha), r2 * np.cos(alpha)
+    ra1, ra2 = r1 + m, r2 + m
+    n1n2 = (r1 + r2) * np.sin(alpha)
+    x1_start = n1n2 - np.sqrt(ra2**2 - rb2**2)
+    x1_end = np.sqrt(ra1**2 - rb1**2)
+    omega1 = 150.0
+    omega2 = omega1 * rb1 / rb2
+    return dict(rb1=rb1, rb2=rb2, n1n2=n1n2, x1_start=x1_start, x1_end=x1_end,
+                omega1=omega1, omega2=omega2, x1_pitch=rb1 * np.tan(alpha))
+
+
+def test_pitch_point_pure_rolling_and_sign_reversal():
+    g = _spur_pair()
+    # Pitch point where x1/x2 = omega2/omega1.
+    x1_pitch = g["n1n2"] * g["omega2"] / (g["omega1"] + g["omega2"])
+    assert x1_pitch == pytest.approx(g["x1_pitch"], rel=1e-12)
+    assert g["x1_start"] < x1_pitch < g["x1_end"]
+
+    x1 = np.concatenate([np.linspace(g["x1_start"], g["x1_end"], 41), [x1_pitch]])
+    kin = contact_kinematics(x1, g["n1n2"] - x1, g["omega1"], g["omega2"])
+    sr = kin.slide_to_roll
+    assert sr[-1] == pytest.approx(0.0, abs=1e-12)
+    # Gear 1 drives: dedendum of gear 1 first, SR < 0 there, > 0 after.
+    before, after = x1 < x1_pitch - 1e-9, x1 > x1_pitch + 1e-9
+    assert np.all(sr[before] < 0) and np.all(sr[after] > 0)
+
+    ph = np.full(x1.shape, 1.0e9)
+    sr[-1] = 0.0  # exact pure rolling at the pitch point
+    mu = xu_friction_coefficient(ph, sr, kin.entrainment_velocity_m_s, 30e-3,
+                                 kin.effective_radius_m, 0.4e-6)
+    assert mu[-1] == 0.0
+    assert np.all(mu[:-1][np.abs(x1[:-1] - x1_pitch) > 1e-9] > 0)
+
+    sign = friction_sign(x1, x1_pitch)
+    assert sign[-1] == 0.0
+    assert np.all(sign[before] == 1.0) and np.all(sign[after] == -1.0)
+    # The force on gear 1 opposes gear 1's sliding relative to gear 2.
+    np.testing.assert_array_equal(sign[before | after],
+                                  -np.sign(kin.sliding_velocity_m_s[before | after]))
+
+
+def test_kinematics_values_and_helix():
+    kin = contact_kinematics(0.02, 0.03, 100.0, 50.0, base_helix_angle_rad=0.3)
+    assert kin.rolling_speed_1_m_s == pytest.approx(2.0)
+    assert kin.rolling_speed_2_m_s == pytest.approx(1.5)
+    assert kin.sliding_velocity_m_s == pytest.approx(0.5)
+    assert kin.entrainment_velocity_m_s == pytest.approx(1.75)
+    assert kin.slide_to_roll == pytest.approx(2 * 0.5 / 3.5)
+    assert kin.effective_radius_m == pytest.approx(0.012 / np.cos(0.3))
+
+
+def test_constant_friction():
+    mu = constant_friction_coefficient(0.05, (3, 4))
+    assert mu.shape == (3, 4) and np.all(mu == 0.05)
+    with pytest.raises(ValueError, match="mu"):
+        constant_friction_coefficient(-0.01, 3)
+
+
+# --- Hertz -----------------------------------------------------------------
+
+def test_effective_modulus_steel():
+    # E / (2 (1 - nu^2)) = 206e9 / 1.82 for equal steels.
+    assert effective_modulus(206e9, 0.3) == pytest.approx(113.1868e9, rel=1e-6)
+    # Steel on aluminium, by hand: 1 / (0.91/206e9 + 0.8911/70e9).
+    assert effective_modulus(206e9, 0.3, 70e9, 0.33) == pytest.approx(
+        1.0 / (0.91 / 206e9 + (1 - 0.33**2) / 70e9), rel=1e-12)
+
+
+def test_hertz_hand_value():
+    # Hand calculation: w = 200 N/mm, R = 10 mm, steel/steel E* = 113.19 GPa:
+    # a = sqrt(4 * 2e5 * 0.01 / (pi * 113.19e9)) = 0.15000 mm,
+    # p0 = 2 * 2e5 / (pi * a) = 848.9 MPa (= sqrt(w E* / (pi R))).
+    a, p0 = hertz_line_contact(2e5, 0.01, effective_modulus(206e9, 0.3))
+    assert a == pytest.approx(0.15000e-3, rel=1e-3)
+    assert p0 == pytest.approx(848.9e6, rel=1e-3)
+
+
+def test_hertz_vectorised_and_zero_load():
+    w = np.array([0.0, 1e5, 4e5])
+    r = np.array([0.0, 0.01, 0.01])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a, p0 = hertz_line_contact(w, r, 113e9)
+    assert a.shape == (3,) and p0.shape == (3,)
+    assert a[0] == 0.0 and p0[0] == 0.0
+    assert a[2] / a[1] == pytest.approx(2.0) and p0[2] / p0[1] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="load_per_length"):
+        hertz_line_contact(-1.0, 0.01, 113e9)
