@@ -21,7 +21,7 @@ carrier is read to about 1 % only if it lies at least ~8 bins away. For the shaf
 from __future__ import annotations
 
 import warnings
-from typing import Iterable, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.signal
@@ -698,11 +698,27 @@ def _fit_sinusoids(y, fs, lines):
         f_pk, _, refined = _peak_in_band(freqs, amp, f, tol, "hann")
         if refined:
             fit_f[i] = f_pk
-    t = np.arange(y.size) / fs
-    phase = 2.0 * np.pi * np.outer(t, fit_f)
-    basis = np.hstack([np.cos(phase), np.sin(phase)])
-    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
-    return basis @ coef
+    # Normal equations accumulated over blocks keep memory at O(block x lines) for long records;
+    # lstsq on the small Gram matrix tolerates two fitted lines that (nearly) coincide.
+    n_col = 2 * fit_f.size
+    gram = np.zeros((n_col, n_col))
+    rhs = np.zeros(n_col)
+    block = 1 << 15
+    for start in range(0, y.size, block):
+        b = _sinusoid_basis(start, min(start + block, y.size), fs, fit_f)
+        gram += b.T @ b
+        rhs += b.T @ y[start:start + block]
+    coef, *_ = np.linalg.lstsq(gram, rhs, rcond=1e-12)
+    fitted = np.empty_like(y)
+    for start in range(0, y.size, block):
+        stop = min(start + block, y.size)
+        fitted[start:stop] = _sinusoid_basis(start, stop, fs, fit_f) @ coef
+    return fitted
+
+
+def _sinusoid_basis(start, stop, fs, freqs):
+    phase = 2.0 * np.pi * np.outer(np.arange(start, stop) / fs, freqs)
+    return np.hstack([np.cos(phase), np.sin(phase)])
 
 
 def _band_tolerances_quiet(lines, df):

@@ -248,7 +248,7 @@ def tooth_root_geometry(
     psi_f = float(tooth_half_angle(r_f, **flank))
     if rho == 0.0:
         theta_f = psi_f
-        centre = (np.nan, np.nan)
+        centre = (float("nan"), float("nan"))
         r_end = r_f
     else:
         # Fine flank sampling near the root: the point-set distance then matches the curve
@@ -278,7 +278,7 @@ def tooth_root_geometry(
         theta_f = hi
         i_t = gap(hi)[1]
         r_end = float(r_grid[i_t])
-        centre = (rc * np.sin(theta_f), rc * np.cos(theta_f))
+        centre = (float(rc * np.sin(theta_f)), float(rc * np.cos(theta_f)))
     return {
         "theta_f_rad": float(theta_f),
         "s_f_m": float(2.0 * r_f * np.sin(theta_f)),
@@ -455,8 +455,9 @@ def tooth_slice_compliance(
     if rho > 0.0:
         cx, cy = root["fillet_centre_m"]
         th_e, ye = _flank_points(np.array(r_end), flank)
-        # Arc angle t from the direction pointing at the gear centre-ish (downwards):
-        # point = centre + rho (-sin t, -cos t), from t = theta_f (root circle) to the flank.
+        # Parametrised by the arc angle t, point = centre + rho (-sin t, -cos t): t = theta_f
+        # is the root-circle end, and y grows with t up to the flank end, so one Gauss rule in
+        # t covers the steep start of the fillet without clustering problems in x.
         t0 = root["theta_f_rad"]
         t1 = np.arctan2(-(th_e - cx), -(ye - cy))
         t = t0 + (t1 - t0) * s

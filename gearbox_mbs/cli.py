@@ -1,0 +1,104 @@
+"""Command line `gearbox-mbs` (also `python -m gearbox_mbs`).
+
+Each subcommand parses its arguments here and hands over to the module that does the work.
+Bad input of any kind ends with one line on stderr and exit code 2, with no traceback and
+nothing written.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import ConfigError, SimulationFailed
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise ConfigError(f"{self.prog}: {message}")
+
+
+def _config_args(p):
+    p.add_argument("config", nargs="?", help="TOML config file (default: the preset)")
+    p.add_argument("--preset", help="built-in preset name (default: wind_turbine_rig)")
+
+
+def _float_list(text):
+    try:
+        return [float(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+
+
+def build_parser():
+    parser = _Parser(prog="gearbox-mbs", description="Two-stage helical gearbox with non-uniform wear, on Exudyn")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("mesh", help="geometry and mesh stiffness of one stage")
+    _config_args(p)
+    p.add_argument("--stage", type=int, required=True, help="stage number, 1 or 2")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--tvms-csv", metavar="FILE", help="write the mesh stiffness over one mesh period and one revolution")
+    p.add_argument("--plot", metavar="FILE", help="PNG of the mesh stiffness over a revolution for several severities")
+
+    p = sub.add_parser("simulate", help="simulate the gearbox and write a run directory")
+    _config_args(p)
+    p.add_argument("--wear-model", choices=("none", "seed", "archard"))
+    p.add_argument("--severity", type=float, help="wear severity, 0..1")
+    p.add_argument("--duration", type=float, help="simulated time after settling (s)")
+    p.add_argument("--sample-rate", type=float, help="output sample rate (Hz)")
+    p.add_argument("--time-step", type=float, help="solver time step (s); default from the stiffest mode")
+    p.add_argument("--out", default="runs/simulate", help="run directory (default runs/simulate)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+    p = sub.add_parser("validate", help="compare the Exudyn model with the 18-DoF reference")
+    _config_args(p)
+    p.add_argument("--severity", type=float, default=None, help="wear severity, 0..1 (default 0.05)")
+    p.add_argument("--duration", type=float, default=0.5, help="simulated time after settling (s)")
+    p.add_argument("--tolerance", type=float, default=0.01, help="allowed relative RMS deviation (default 0.01)")
+    p.add_argument("--reference-method", choices=("DOP853", "rk4"), default="DOP853")
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("sweep", help="sweep wear severity (or any config key) and extract features")
+    _config_args(p)
+    p.add_argument("--severities", type=_float_list, help="comma-separated severities, e.g. 0,0.02,0.05")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=LIST",
+                   help="sweep a config key over comma-separated values (repeatable)")
+    p.add_argument("--wear-model", choices=("none", "seed", "archard"))
+    p.add_argument("--duration", type=float)
+    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--executor", choices=("process", "mpi"), default="process")
+    p.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
+    p.add_argument("--out", default="runs/sweep")
+    p.add_argument("--quiet", action="store_true")
+    return parser
+
+
+def main(argv=None):
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "mesh":
+            from .mesh_report import run_mesh_command
+            return run_mesh_command(args)
+        if args.command == "simulate":
+            from .simulate_command import run_simulate_command
+            return run_simulate_command(args)
+        if args.command == "validate":
+            from .validation import run_validate_command
+            return run_validate_command(args)
+        if args.command == "sweep":
+            from .sweep import run_sweep_command
+            return run_sweep_command(args)
+    except ConfigError as e:
+        print(f"gearbox-mbs: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationFailed as e:
+        print(f"gearbox-mbs: simulation failed: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("gearbox-mbs: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,90 @@
+"""From config to the mesh-force objects of each stage: wear map, slice table, mesh table.
+
+This is the one place where config values meet user_forces; the multibody builder only
+receives finished HelicalMeshForce objects.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from user_forces.hertz_contact import effective_modulus
+from user_forces.mesh_stiffness import SliceStiffnessTable, mesh_stiffness, slice_stiffness_table
+from user_forces.mesh_tables import FrictionSpec, MeshTable, OperatingPoint, build_mesh_table
+from user_forces.wear import WearMap, archard_profile_rate, archard_wear_map, seed_wear_map
+
+from .config import GearboxConfig, StageConfig, WearConfig
+from .errors import ConfigError
+
+PROFILE_POINTS = 241
+
+
+@dataclass
+class StageMesh:
+    """Everything about one stage's mesh: tables, the wear map (or None) and which gear wears."""
+
+    stage: StageConfig
+    stiffness: SliceStiffnessTable
+    table: MeshTable
+    wear: WearMap | None
+    worn_teeth: int | None
+
+
+def friction_spec(config: GearboxConfig) -> FrictionSpec:
+    lu = config.lubricant
+    if lu is None:
+        return FrictionSpec(model="none")
+    return FrictionSpec(lu.friction_model, lu.friction_coefficient, lu.viscosity_pa_s, lu.roughness_m)
+
+
+def stage_wear_map(config: GearboxConfig, stage: StageConfig, stiffness: SliceStiffnessTable,
+                   operating: OperatingPoint, wear: WearConfig, severity=None):
+    """Wear map of the stage's worn gear (WearMap, teeth) or (None, None) when unworn."""
+    sev = wear.severity if severity is None else severity
+    if wear.model == "none" or sev == 0.0:
+        return None, None
+    g = stage.geometry
+    teeth = (stage.driven if wear.worn_gear == "driven" else stage.driver).teeth
+    prof = np.linspace(0.0, g.path_of_contact_m, PROFILE_POINTS)
+    slices = (np.arange(stage.slices) + 0.5) * g.face_width_m / stage.slices
+    if wear.model == "seed":
+        return seed_wear_map(teeth, prof, slices, g.path_of_contact_m, sev, wear.max_wear_angle_rad), teeth
+    # Quasi-static load per unit contact length: each slice carries k(u) TE with the mean TE
+    # that transmits the torque, so q(u) follows the potential-energy stiffness along the profile.
+    cos_bb = math.cos(g.base_helix_angle_rad)
+    force_t = operating.driver_torque_nm / g.gear1.base_radius_m
+    s = np.linspace(0.0, g.base_pitch_m, 64, endpoint=False)
+    te = force_t / mesh_stiffness(s, g, stiffness, stage.slices).mean()
+    q = stiffness.at(prof) * te / stiffness.slice_width_m
+    omega1 = operating.driver_speed_rad_s
+    omega2 = omega1 * g.gear1.teeth / g.gear2.teeth
+    x1, x2 = g.roll_distances_m(prof)
+    rate = archard_profile_rate(q, x1, x2, omega1, omega2, 2 if wear.worn_gear == "driven" else 1,
+                                effective_modulus(config.material.youngs_modulus_pa, config.material.poisson_ratio),
+                                wear.archard_wear_coefficient_m2_n, g.base_helix_angle_rad)
+    m = archard_wear_map(teeth, prof, slices, rate, sev, wear.archard_full_scale_depth_m, wear.max_wear_angle_rad,
+                         wear.gamma_cov, wear.gamma_time_exponent, wear.seed)
+    return m, teeth
+
+
+def stage_mesh(config: GearboxConfig, index: int, operating: OperatingPoint, wear: WearConfig | None = None,
+               severity=None) -> StageMesh:
+    """The mesh of stage `index` (0-based) at an operating point; wear applies to wear.stage only."""
+    stage = config.stages[index]
+    mat = config.material
+    stiffness = slice_stiffness_table(stage.geometry, youngs_modulus_pa=mat.youngs_modulus_pa,
+                                      poisson_ratio=mat.poisson_ratio, n_slices=stage.slices)
+    wear_map, teeth = (None, None)
+    if wear is not None and wear.stage == index + 1:
+        wear_map, teeth = stage_wear_map(config, stage, stiffness, operating, wear, severity)
+    points = config.solver.points_per_mesh_period if config.solver else 64
+    try:
+        table = build_mesh_table(stage.geometry, stiffness, n_slices=stage.slices, operating=operating,
+                                 friction=friction_spec(config), youngs_modulus_pa=mat.youngs_modulus_pa,
+                                 poisson_ratio=mat.poisson_ratio, points_per_mesh_period=points, wear=wear_map,
+                                 worn_teeth=teeth)
+    except ValueError as e:
+        raise ConfigError(f"wear.severity: {e}") from None
+    return StageMesh(stage, stiffness, table, wear_map, teeth)

@@ -1,0 +1,279 @@
+"""The two-stage gearbox as lumped parameters: what both the Exudyn model and the 18-DoF
+reference are built from.
+
+Degrees of freedom (this order everywhere, SI units): for each gear i = 0..3 (gear1 = stage-1
+driver on the input shaft, gear2 = stage-1 driven and gear3 = stage-2 driver on the
+intermediate shaft, gear4 = stage-2 driven on the output shaft) x, y (bearing plane, m),
+z (axial, m), theta (rad); then the driver rotor theta (index 16) and the load rotor theta
+(index 17). Every theta is positive in its own shaft's direction of rotation, so all running
+speeds are positive; the line-of-action vectors carry the physical directions.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from user_forces.mesh_force import HelicalMeshForce
+from user_forces.mesh_tables import OperatingPoint
+
+from .config import GEAR_NAMES, GearboxConfig, GearConfig
+from .drive_models import GeneratorLoad, InductionMotor
+from .errors import ConfigError
+from .mesh_setup import StageMesh, stage_mesh
+
+N_DOF = 18
+DRIVER, LOAD = 16, 17
+
+
+def dof(gear: int, axis: str) -> int:
+    """Index of coordinate `axis` ("x", "y", "z", "theta") of gear 0..3."""
+    return 4 * gear + "xyzt".index(axis[0])
+
+
+@dataclass(frozen=True)
+class GearBody:
+    name: str
+    mass_kg: float
+    inertia_kg_m2: float
+    radial_stiffness_n_m: float
+    axial_stiffness_n_m: float
+    radial_damping_ns_m: float
+    axial_damping_ns_m: float
+
+
+@dataclass(frozen=True)
+class Shaft:
+    name: str
+    dof_a: int  # upstream theta
+    dof_b: int  # downstream theta
+    stiffness_nm_rad: float
+    damping_nms_rad: float
+
+
+@dataclass
+class Mesh:
+    """One helical mesh between gear `driver` and gear `driven` (indices 0..3).
+
+    TE = r_b1 th1 - r_b2 th2 + (d1 - d2).n + tan(b_b) (z1 - z2), the roll position r_b1 th1.
+    Forces: N_t along +n on the driven gear, -n on the driver; axial N_t tan(b_b); friction F
+    along e_t on the driver, -e_t on the driven gear; torques from HelicalMeshForce.
+    """
+
+    name: str
+    driver: int
+    driven: int
+    base_radius_1_m: float
+    base_radius_2_m: float
+    tan_base_helix: float
+    line_of_action: tuple  # n (unit, x-y)
+    sliding_direction: tuple  # e_t (unit, x-y)
+    force: HelicalMeshForce
+    stage_mesh: StageMesh
+    damping_ns_m: float
+
+
+@dataclass
+class GearboxPlant:
+    config: GearboxConfig
+    gears: list
+    driver_inertia_kg_m2: float
+    load_inertia_kg_m2: float
+    shafts: list
+    meshes: list
+    motor: InductionMotor
+    load: GeneratorLoad
+    speeds_rad_s: np.ndarray  # (18,) nominal speeds of every coordinate
+    initial_positions: np.ndarray  # (18,) loaded static state at the start
+    operating: dict = field(default_factory=dict)
+
+    @property
+    def mass_vector(self) -> np.ndarray:
+        """Diagonal of the mass matrix (kg, kg m^2), shape (18,)."""
+        m = np.zeros(N_DOF)
+        for i, g in enumerate(self.gears):
+            m[4 * i:4 * i + 3] = g.mass_kg
+            m[4 * i + 3] = g.inertia_kg_m2
+        m[DRIVER], m[LOAD] = self.driver_inertia_kg_m2, self.load_inertia_kg_m2
+        return m
+
+    @property
+    def shaft_speeds_rad_s(self):
+        """Nominal speeds of the input, intermediate and output shafts (rad/s)."""
+        return self.speeds_rad_s[dof(0, "t")], self.speeds_rad_s[dof(1, "t")], self.speeds_rad_s[dof(3, "t")]
+
+    @property
+    def mesh_frequencies_hz(self):
+        """Nominal mesh frequencies of stage 1 and 2 (Hz)."""
+        w = self.speeds_rad_s
+        return (w[dof(0, "t")] * self.meshes[0].stage_mesh.stage.driver.teeth / (2 * math.pi),
+                w[dof(2, "t")] * self.meshes[1].stage_mesh.stage.driver.teeth / (2 * math.pi))
+
+
+def disc_properties(gear: GearConfig, pitch_radius_m: float, face_width_m: float, density_kg_m3: float):
+    """Mass (kg) and polar inertia (kg m^2) of a gear as an annulus from bore to pitch circle,
+    unless the config gives them."""
+    ro, ri = pitch_radius_m, gear.bore_diameter_m / 2
+    mass = density_kg_m3 * math.pi * (ro ** 2 - ri ** 2) * face_width_m
+    inertia = 0.5 * mass * (ro ** 2 + ri ** 2)
+    return (gear.mass_kg if gear.mass_kg is not None else mass,
+            gear.inertia_kg_m2 if gear.inertia_kg_m2 is not None else inertia)
+
+
+def line_of_action_vectors(working_pressure_angle_rad, line_of_centers_angle_rad, driver_counterclockwise):
+    """(n, e_t): unit line of action (driver pushes driven along n) and the driver's surface
+    velocity direction at the contact, in the housing x-y plane."""
+    a, phi = working_pressure_angle_rad, line_of_centers_angle_rad
+    ec = np.array([math.cos(phi), math.sin(phi)])
+    rot = np.array([-ec[1], ec[0]])
+    n = math.sin(a) * ec + math.cos(a) * rot
+    et = np.array([-n[1], n[0]])
+    if not driver_counterclockwise:
+        # A clockwise driver is the mirror image across the line of centres.
+        n, et = 2 * (n @ ec) * ec - n, 2 * (et @ ec) * ec - et
+    return tuple(float(v) for v in n), tuple(float(v) for v in et)
+
+
+def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
+    """Lumped parameters, mesh forces and the loaded initial state of the two-stage gearbox.
+
+    `severity` overrides config.wear.severity (0..1)."""
+    if not config.is_gearbox:
+        raise ConfigError("[driver]: the config has no gearbox dynamics sections ([driver], [load], ...)")
+    if severity is not None and not 0.0 <= severity <= 1.0:
+        raise ConfigError(f"--severity {severity}: allowed values in [0, 1]")
+    s1, s2 = config.stages
+    g1, g2 = s1.geometry, s2.geometry
+    ratio1, ratio2 = s1.driven.teeth / s1.driver.teeth, s2.driven.teeth / s2.driver.teeth
+    motor = InductionMotor(config.driver.synchronous_speed_rad_s, config.driver.breakdown_torque_nm,
+                           config.driver.breakdown_slip)
+    load = GeneratorLoad(config.load.model, config.load.torque_nm, config.load.reference_speed_rad_s)
+
+    # Lossless operating point: the speed at which the motor torque balances the load.
+    w_in = motor.speed_at_torque(load.torque(config.load.reference_speed_rad_s) / (ratio1 * ratio2))
+    for _ in range(50):
+        t_in = load.torque(w_in / (ratio1 * ratio2)) / (ratio1 * ratio2)
+        w_new = motor.speed_at_torque(t_in)
+        if abs(w_new - w_in) < 1e-12 * w_in:
+            break
+        w_in = w_new
+    w_mid, w_out = w_in / ratio1, w_in / (ratio1 * ratio2)
+    t_out = load.torque(w_out)
+    t_mid = t_out / ratio2
+
+    gears = []
+    for gname, (stage, gear, radius) in zip(GEAR_NAMES, (
+            (s1, s1.driver, g1.gear1.pitch_radius_m), (s1, s1.driven, g1.gear2.pitch_radius_m),
+            (s2, s2.driver, g2.gear1.pitch_radius_m), (s2, s2.driven, g2.gear2.pitch_radius_m))):
+        m, j = disc_properties(gear, radius, stage.face_width_m, config.material.density_kg_m3)
+        b = config.bearing(gname)
+        gears.append(GearBody(gname, m, j, b.radial_stiffness_n_m, b.axial_stiffness_n_m, b.radial_damping_ns_m,
+                              b.axial_damping_ns_m))
+    shafts = []
+    for name, a, b in (("input", DRIVER, dof(0, "t")), ("intermediate", dof(1, "t"), dof(2, "t")),
+                       ("output", dof(3, "t"), LOAD)):
+        sc = config.shaft(name)
+        shafts.append(Shaft(name, a, b, sc.torsional_stiffness_nm_rad, sc.torsional_damping_nms_rad))
+
+    meshes = []
+    for index, (stage, drv, drn, torque, speed, ccw) in enumerate((
+            (s1, 0, 1, t_in, w_in, True), (s2, 2, 3, t_mid, w_mid, False))):
+        sm = stage_mesh(config, index, OperatingPoint(torque, speed), config.wear, severity)
+        geo = stage.geometry
+        j1, j2 = gears[drv].inertia_kg_m2, gears[drn].inertia_kg_m2
+        rb1, rb2 = geo.gear1.base_radius_m, geo.gear2.base_radius_m
+        m_e = j1 * j2 / (j1 * rb2 ** 2 + j2 * rb1 ** 2)
+        c = 2.0 * stage.mesh_damping_ratio * math.sqrt(sm.table.mean_stiffness_n_m * m_e)
+        n, et = line_of_action_vectors(geo.working_pressure_angle_rad, stage.line_of_centers_angle_rad, ccw)
+        meshes.append(Mesh(stage.name, drv, drn, rb1, rb2, math.tan(geo.base_helix_angle_rad), n, et,
+                           HelicalMeshForce(sm.table, c), sm, c))
+
+    speeds = np.zeros(N_DOF)
+    for i, w in enumerate((w_in, w_mid, w_mid, w_out)):
+        speeds[dof(i, "t")] = w
+    speeds[DRIVER], speeds[LOAD] = w_in, w_out
+    plant = GearboxPlant(config, gears, config.driver.rotor_inertia_kg_m2, config.load.rotor_inertia_kg_m2, shafts,
+                         meshes, motor, load, speeds, np.zeros(N_DOF),
+                         {"driver_torque_nm": t_in, "load_torque_nm": t_out})
+    plant.initial_positions = static_state(plant)
+    return plant
+
+
+def static_state(plant: GearboxPlant, iterations=10) -> np.ndarray:
+    """Loaded static deflections (18,) with the driver rotor at angle 0.
+
+    The chain is statically determinate: the load torque fixes each mesh force, the table
+    gives the TE that carries it, the shafts twist and the bearings yield under it. The mesh
+    tables depend on the roll position, which depends on the deflections: a few passes settle it.
+    """
+    q = np.zeros(N_DOF)
+    t_load = plant.load.torque(plant.speeds_rad_s[LOAD])
+    m1, m2 = plant.meshes
+    k_shaft = {sh.name: sh.stiffness_nm_rad for sh in plant.shafts}
+    for _ in range(iterations):
+        q_new = np.zeros(N_DOF)
+        f2 = _mesh_force_for_torque(m2, m2.base_radius_1_m * q[dof(2, "t")], t_load)
+        t_gear3 = f2[0] * m2.base_radius_1_m - f2[3]
+        f1 = _mesh_force_for_torque(m1, m1.base_radius_1_m * q[dof(0, "t")], t_gear3)
+        t_gear1 = f1[0] * m1.base_radius_1_m - f1[3]
+        for mesh, (n_t, fr, _, _, _) in ((m1, f1), (m2, f2)):
+            n, et = np.array(mesh.line_of_action), np.array(mesh.sliding_direction)
+            for gear, sign in ((mesh.driver, -1.0), (mesh.driven, 1.0)):
+                body = plant.gears[gear]
+                f_xy = sign * (n_t * n - fr * et)
+                q_new[dof(gear, "x")] += f_xy[0] / body.radial_stiffness_n_m
+                q_new[dof(gear, "y")] += f_xy[1] / body.radial_stiffness_n_m
+                q_new[dof(gear, "z")] += sign * n_t * mesh.tan_base_helix / body.axial_stiffness_n_m
+        q_new[dof(0, "t")] = -t_gear1 / k_shaft["input"]
+        q_new[dof(1, "t")] = _driven_angle(m1, q_new, f1[4])
+        q_new[dof(2, "t")] = q_new[dof(1, "t")] - t_gear3 / k_shaft["intermediate"]
+        q_new[dof(3, "t")] = _driven_angle(m2, q_new, f2[4])
+        q_new[LOAD] = q_new[dof(3, "t")] - t_load / k_shaft["output"]
+        done = np.allclose(q_new, q, rtol=1e-10, atol=1e-14)
+        q = q_new
+        if done:
+            break
+    return q
+
+
+def transmission_error(mesh: Mesh, q, dq=None):
+    """Transverse TE (m) of a mesh for coordinates q (18,), or its rate for velocities dq."""
+    v = q if dq is None else dq
+    a, b = mesh.driver, mesh.driven
+    n = mesh.line_of_action
+    return (mesh.base_radius_1_m * v[dof(a, "t")] - mesh.base_radius_2_m * v[dof(b, "t")]
+            + (v[dof(a, "x")] - v[dof(b, "x")]) * n[0] + (v[dof(a, "y")] - v[dof(b, "y")]) * n[1]
+            + mesh.tan_base_helix * (v[dof(a, "z")] - v[dof(b, "z")]))
+
+
+def _driven_angle(mesh: Mesh, q, te):
+    """Driven-gear angle (rad) that gives transmission error `te` (m) with the other coordinates of q."""
+    q = q.copy()
+    q[dof(mesh.driven, "t")] = 0.0
+    return (transmission_error(mesh, q) - te) / mesh.base_radius_2_m
+
+
+def _mesh_force_for_torque(mesh: Mesh, roll_m, torque_nm):
+    """(N_t, friction force, friction torque 1, friction torque 2, TE) when the mesh drives its
+    driven gear with `torque_nm` (N m) at roll position `roll_m` (m), at rest (no damping)."""
+    def driving(te):
+        n_t, _, fr, t1, t2 = mesh.force.evaluate(roll_m, te, 0.0)
+        return n_t * mesh.base_radius_2_m + t2
+
+    lo, hi = 0.0, 1e-6
+    while driving(hi) < torque_nm:
+        hi *= 2.0
+        if hi > 1e-2:
+            raise ConfigError("load.torque_nm: the meshes cannot carry this torque (no contact at 10 mm of TE)")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if driving(mid) < torque_nm:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-16:
+            break
+    te = 0.5 * (lo + hi)
+    n_t, _, fr, t1, t2 = mesh.force.evaluate(roll_m, te, 0.0)
+    return n_t, fr, t1, t2, te
