@@ -593,11 +593,11 @@ def _clamp_tolerance(tol, df):
     return float(max(min(tol, 2.0 * df), 0.5 * df))
 
 
-def _warn_unresolved(spacing_hz, df):
+def _warn_unresolved(spacing_hz, df, stacklevel=3):
     warnings.warn(
         f"spectral lines {spacing_hz:.4g} Hz apart are within {_MIN_RESOLVED_SPACING_BINS:g} bins "
         f"(bin {df:.4g} Hz): their amplitudes are biased by leakage; use a record longer than "
-        f"{8.0 / spacing_hz:.3g} s", RuntimeWarning, stacklevel=3)
+        f"{8.0 / spacing_hz:.3g} s", RuntimeWarning, stacklevel=stacklevel)
 
 
 def _band_tolerances(expected, df, f_max):
@@ -613,7 +613,7 @@ def _band_tolerances(expected, df, f_max):
         if valid[i]:
             worst = min(worst, s)
     if worst / df < _MIN_RESOLVED_SPACING_BINS:
-        _warn_unresolved(worst, df)
+        _warn_unresolved(worst, df, stacklevel=4)
     return tol
 
 
@@ -691,7 +691,7 @@ def _fit_sinusoids(y, fs, lines):
     freqs, amp = amplitude_spectrum(y, fs)
     df = freqs[1] - freqs[0]
     # The nominal frequency is only as good as the speed it came from; a line fitted 0.01 bin off
-    # leaves ~3 % of itself behind. The Hann interpolation is good to ~1e-3 bin on a clear peak.
+    # leaves ~2 % of itself behind. The Hann interpolation is good to ~1e-3 bin on a clear peak.
     tols = _band_tolerances_quiet(lines, df)
     fit_f = np.array(lines, dtype=float)
     for i, (f, tol) in enumerate(zip(lines, tols)):
@@ -726,3 +726,20 @@ def _band_tolerances_quiet(lines, df):
         # Unresolved lines are no problem for the fit: merged lines are removed together.
         warnings.simplefilter("ignore", RuntimeWarning)
         return _band_tolerances(np.asarray(lines, dtype=float), df, np.inf)
+
+
+def anti_alias_decimate(signal, factor):
+    """Low-pass and keep every `factor`-th sample, as a data-acquisition system would.
+
+    A simulated state sampled without a filter folds the kHz content of stiff modes back into
+    the band of interest (accelerations especially); a zero-phase FIR (scipy.signal.decimate)
+    keeps the mesh harmonics in place. signal: (..., n) array; returns (..., ceil(n/factor)).
+    """
+    from scipy.signal import decimate
+
+    x = np.asarray(signal, dtype=float)
+    if factor == 1:
+        return x.copy()
+    if x.shape[-1] <= 27 * factor:
+        return x[..., ::factor].copy()
+    return decimate(x, factor, ftype="fir", zero_phase=True, axis=-1)

@@ -390,7 +390,7 @@ def parse_config(data: dict) -> GearboxConfig:
             time_step_s=so.optional("time_step_s", low=0.0, low_open=True, high=1e-2),
             sample_rate_hz=so.number("sample_rate_hz", 10000.0, low=100.0, high=1e7),
             points_per_mesh_period=so.number("points_per_mesh_period", 64, low=8, high=4096, integer=True),
-            step_safety_factor=so.number("step_safety_factor", 0.5, low=0.05, high=1.0),
+            step_safety_factor=so.number("step_safety_factor", 0.85, low=0.05, high=1.0),
         )
         so.finish()
     root.finish()

@@ -172,7 +172,7 @@ def test_sideband_energy_ratio_matches_construction():
 def test_gaussian_noise_kurtosis_is_three():
     n = 1 << 16
     x = np.random.default_rng(11).standard_normal(n)
-    # 4 standard errors of the kurtosis estimator, sqrt(24/n) = 0.019: fails for ~1 seed in 10^4.
+    # 4 standard errors of the kurtosis estimator, sqrt(24/n) = 0.019: fails for about 1 seed in 10^4.
     assert an.kurtosis(x) == pytest.approx(3.0, abs=4 * np.sqrt(24 / n))
 
 

@@ -1,0 +1,187 @@
+"""The two-stage gearbox as an Exudyn multibody system (18 DoF, planar gears plus axial nodes).
+
+Exudyn supplies the bodies, bearings, shafts, driver and load; the meshes come from
+mesh_connector. Gear bodies and their bearings are built by `add_gear_bodies` and
+`add_bearings` alone, so a flexible-shaft or 3D-body variant replaces those two and keeps the
+mesh connectors, which only need each gear's planar and axial node.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D, NodePointGround, NodeRigidBody2D,
+                                  ObjectConnectorCoordinateSpringDamper, ObjectMass1D, ObjectRigidBody2D,
+                                  ObjectRotationalMass1D, SensorNode)
+
+from exudyn.advancedUtilities import CreateSymbolicUserFunction
+
+from .mesh_connector import add_mesh_connector
+from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof
+
+
+@dataclass
+class ExudynGearbox:
+    """The built system. `exudyn_index[i]` is the Exudyn ODE2 index of plant coordinate i."""
+
+    SC: object
+    mbs: object
+    plant: GearboxPlant
+    planar_nodes: list
+    axial_nodes: list
+    driver_node: int
+    load_node: int
+    exudyn_index: np.ndarray
+    sensors: dict
+    keep_alive: list = field(default_factory=list)
+
+
+def _coordinate_marker(mbs, node, coordinate=0):
+    return mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=coordinate))
+
+
+def _spring(mbs, name, marker_a, marker_b, stiffness, damping, **kw):
+    return mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+        name=name, markerNumbers=[marker_a, marker_b], stiffness=stiffness, damping=damping, **kw))
+
+
+def add_gear_bodies(mbs, plant: GearboxPlant):
+    """Each gear: a planar rigid body (x, y, theta) and an axial point mass (z).
+
+    Returns (planar nodes, axial nodes). Initial coordinates are the loaded static state,
+    initial speeds the operating point.
+    """
+    q0, v0 = plant.initial_positions, plant.speeds_rad_s
+    planar, axial = [], []
+    for i, gear in enumerate(plant.gears):
+        n2d = mbs.AddNode(NodeRigidBody2D(
+            name=f"{gear.name}_planar", referenceCoordinates=[0.0, 0.0, 0.0],
+            initialCoordinates=[q0[dof(i, "x")], q0[dof(i, "y")], q0[dof(i, "t")]],
+            initialVelocities=[v0[dof(i, "x")], v0[dof(i, "y")], v0[dof(i, "t")]]))
+        mbs.AddObject(ObjectRigidBody2D(name=f"{gear.name}_body", nodeNumber=n2d, physicsMass=gear.mass_kg,
+                                        physicsInertia=gear.inertia_kg_m2))
+        nz = mbs.AddNode(Node1D(name=f"{gear.name}_axial", referenceCoordinates=[0.0],
+                                initialCoordinates=[q0[dof(i, "z")]], initialVelocities=[v0[dof(i, "z")]]))
+        mbs.AddObject(ObjectMass1D(name=f"{gear.name}_axial_mass", nodeNumber=nz, physicsMass=gear.mass_kg))
+        planar.append(n2d)
+        axial.append(nz)
+    return planar, axial
+
+
+def add_bearings(mbs, plant: GearboxPlant, ground_marker, planar, axial):
+    """Radial (x, y) and axial (z) bearing spring-dampers from each gear to the housing."""
+    for i, gear in enumerate(plant.gears):
+        for coordinate, axis in ((0, "x"), (1, "y")):
+            _spring(mbs, f"bearing_{gear.name}_{axis}", ground_marker, _coordinate_marker(mbs, planar[i], coordinate),
+                    gear.radial_stiffness_n_m, gear.radial_damping_ns_m)
+        _spring(mbs, f"bearing_{gear.name}_z", ground_marker, _coordinate_marker(mbs, axial[i]),
+                gear.axial_stiffness_n_m, gear.axial_damping_ns_m)
+
+
+def add_rotors_and_shafts(mbs, plant: GearboxPlant, planar):
+    """Driver and load rotors and the three torsional shafts. Returns (driver node, load node)."""
+    q0, v0 = plant.initial_positions, plant.speeds_rad_s
+    rotor_nodes = {}
+    for index, name, inertia in ((DRIVER, "driver_rotor", plant.driver_inertia_kg_m2),
+                                 (LOAD, "load_rotor", plant.load_inertia_kg_m2)):
+        node = mbs.AddNode(Node1D(name=name, referenceCoordinates=[0.0], initialCoordinates=[q0[index]],
+                                  initialVelocities=[v0[index]]))
+        mbs.AddObject(ObjectRotationalMass1D(name=f"{name}_inertia", nodeNumber=node, physicsInertia=inertia))
+        rotor_nodes[index] = node
+
+    def theta_marker(index):
+        if index in rotor_nodes:
+            return _coordinate_marker(mbs, rotor_nodes[index])
+        return _coordinate_marker(mbs, planar[index // 4], 2)
+
+    for shaft in plant.shafts:
+        # The spring acts on theta_b - theta_a; the shafts start pre-twisted at the static state.
+        _spring(mbs, f"shaft_{shaft.name}", theta_marker(shaft.dof_a), theta_marker(shaft.dof_b),
+                shaft.stiffness_nm_rad, shaft.damping_nms_rad)
+    return rotor_nodes[DRIVER], rotor_nodes[LOAD]
+
+
+def add_driver_and_load(mbs, plant: GearboxPlant, ground_marker, driver_node, load_node):
+    """Induction-machine torque on the driver rotor (a user-function spring to ground, so it
+    stays in the Newton Jacobian) and the generator torque on the load rotor."""
+    ws, tb, sb = plant.motor.synchronous_speed_rad_s, plant.motor.breakdown_torque_nm, plant.motor.breakdown_slip
+
+    def driver_torque(mbs, t, item_number, u, v, k, d, offset):
+        # The Kloss curve written out (not InductionMotor.torque) so Exudyn can record it as a
+        # symbolic expression that runs in C++; a test checks the two agree.
+        slip = 1.0 - v / ws
+        return -2.0 * tb / (slip / sb + sb / slip)
+
+    spring = _spring(mbs, "driver_induction_machine", ground_marker, _coordinate_marker(mbs, driver_node), 0.0, 0.0)
+    symbolic = CreateSymbolicUserFunction(mbs, driver_torque, "springForceUserFunction", spring)
+    mbs.SetObjectParameter(spring, "springForceUserFunction", symbolic)
+    load_marker = _coordinate_marker(mbs, load_node)
+    if plant.load.model == "constant":
+        mbs.AddLoad(LoadCoordinate(name="load_generator", markerNumber=load_marker, load=-plant.load.torque_nm))
+    else:
+        # T = T_ref omega / omega_ref is a viscous torque to the housing.
+        _spring(mbs, "load_generator", ground_marker, load_marker, 0.0,
+                plant.load.torque_nm / plant.load.reference_speed_rad_s)
+    return [symbolic, driver_torque]
+
+
+def build_two_stage_gearbox(plant: GearboxPlant, output_period_s: float) -> ExudynGearbox:
+    """The gearbox of `plant` as an Exudyn system with state sensors every `output_period_s` (s)."""
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ground = mbs.AddNode(NodePointGround(name="housing"))
+    ground_marker = _coordinate_marker(mbs, ground)
+
+    planar, axial = add_gear_bodies(mbs, plant)
+    add_bearings(mbs, plant, ground_marker, planar, axial)
+    driver_node, load_node = add_rotors_and_shafts(mbs, plant, planar)
+    keep = add_driver_and_load(mbs, plant, ground_marker, driver_node, load_node)
+    for mesh in plant.meshes:
+        _, uf = add_mesh_connector(mbs, mesh, planar[mesh.driver], axial[mesh.driver], planar[mesh.driven],
+                                   axial[mesh.driven])
+        keep.append(uf)
+
+    sensors = {}
+    for i, gear in enumerate(plant.gears):
+        for var, out in (("q", exu.OutputVariableType.Coordinates), ("v", exu.OutputVariableType.Coordinates_t),
+                         ("a", exu.OutputVariableType.Coordinates_tt)):
+            sensors[f"{gear.name}_planar_{var}"] = mbs.AddSensor(SensorNode(
+                nodeNumber=planar[i], storeInternal=True, outputVariableType=out))
+            sensors[f"{gear.name}_axial_{var}"] = mbs.AddSensor(SensorNode(
+                nodeNumber=axial[i], storeInternal=True, outputVariableType=out))
+    for name, node in (("driver", driver_node), ("load", load_node)):
+        for var, out in (("q", exu.OutputVariableType.Coordinates), ("v", exu.OutputVariableType.Coordinates_t),
+                         ("a", exu.OutputVariableType.Coordinates_tt)):
+            sensors[f"{name}_{var}"] = mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True,
+                                                                outputVariableType=out))
+    mbs.Assemble()
+
+    index = np.zeros(N_DOF, dtype=int)
+    for i in range(4):
+        base = mbs.GetNodeODE2Index(planar[i])
+        index[dof(i, "x")], index[dof(i, "y")], index[dof(i, "t")] = base, base + 1, base + 2
+        index[dof(i, "z")] = mbs.GetNodeODE2Index(axial[i])
+    index[DRIVER], index[LOAD] = mbs.GetNodeODE2Index(driver_node), mbs.GetNodeODE2Index(load_node)
+    return ExudynGearbox(SC, mbs, plant, planar, axial, driver_node, load_node, index, sensors, keep)
+
+
+def stored_states(model: ExudynGearbox):
+    """(t (n,), q (n, 18), v (n, 18), a (n, 18)) from the state sensors, in plant coordinates."""
+    mbs, s = model.mbs, model.sensors
+    out = {}
+    for var in ("q", "v", "a"):
+        cols = np.zeros((0,))
+        data = None
+        for i, gear in enumerate(model.plant.gears):
+            p = mbs.GetSensorStoredData(s[f"{gear.name}_planar_{var}"])
+            z = mbs.GetSensorStoredData(s[f"{gear.name}_axial_{var}"])
+            if data is None:
+                data = np.zeros((p.shape[0], N_DOF))
+                cols = p[:, 0]
+            data[:, dof(i, "x")], data[:, dof(i, "y")], data[:, dof(i, "t")] = p[:, 1], p[:, 2], p[:, 3]
+            data[:, dof(i, "z")] = z[:, 1]
+        data[:, DRIVER] = mbs.GetSensorStoredData(s[f"driver_{var}"])[:, 1]
+        data[:, LOAD] = mbs.GetSensorStoredData(s[f"load_{var}"])[:, 1]
+        out[var] = data
+    return cols, out["q"], out["v"], out["a"]

@@ -1,0 +1,57 @@
+"""The boundary between the mesh physics and Exudyn: a helical mesh as a GenericODE2 connector.
+
+The connector spans the two gears' planar nodes (x, y, theta) and their axial nodes (z), so
+its user function sees every coordinate the transmission error depends on. It only projects
+coordinates onto the line of action, calls HelicalMeshForce and maps the forces back; it knows
+nothing of how stiffness, wear or friction are computed.
+"""
+from __future__ import annotations
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import ObjectGenericODE2
+
+from .plant import Mesh
+
+
+def mesh_generalized_forces(mesh: Mesh):
+    """Closure f(q, q_t) -> 8 generalized forces on [x1, y1, th1, z1, x2, y2, th2, z2] (N, N m).
+
+    q, q_t: sequences of 8 floats (m, rad and m/s, rad/s) in that order.
+    """
+    rb1, rb2, tb = mesh.base_radius_1_m, mesh.base_radius_2_m, mesh.tan_base_helix
+    nx, ny = mesh.line_of_action
+    ex, ey = mesh.sliding_direction
+    evaluate = mesh.force.evaluate
+
+    def forces(q, v):
+        x1, y1, th1, z1, x2, y2, th2, z2 = q
+        vx1, vy1, w1, vz1, vx2, vy2, w2, vz2 = v
+        te = rb1 * th1 - rb2 * th2 + (x1 - x2) * nx + (y1 - y2) * ny + tb * (z1 - z2)
+        te_rate = rb1 * w1 - rb2 * w2 + (vx1 - vx2) * nx + (vy1 - vy2) * ny + tb * (vz1 - vz2)
+        n_t, _, fr, tq1, tq2 = evaluate(rb1 * th1, te, te_rate)
+        fx = n_t * nx - fr * ex
+        fy = n_t * ny - fr * ey
+        fz = n_t * tb
+        return [-fx, -fy, -n_t * rb1 + tq1, -fz, fx, fy, n_t * rb2 + tq2, fz]
+
+    return forces
+
+
+def add_mesh_connector(mbs, mesh: Mesh, planar_node_1, axial_node_1, planar_node_2, axial_node_2):
+    """Add one mesh as an ObjectGenericODE2; returns (object number, user function to keep alive)."""
+    forces = mesh_generalized_forces(mesh)
+
+    def user_function(mbs, t, item_number, q, q_t):
+        # Exudyn passes numpy arrays while solving and lists while building Jacobians; plain
+        # floats make the arithmetic several times cheaper than numpy scalars.
+        if type(q) is not list:
+            q, q_t = q.tolist(), q_t.tolist()
+        return forces(q, q_t)
+
+    obj = mbs.AddObject(ObjectGenericODE2(
+        name=f"mesh_{mesh.name}",
+        nodeNumbers=[planar_node_1, axial_node_1, planar_node_2, axial_node_2],
+        massMatrix=exu.MatrixContainer(np.zeros((8, 8))),
+        forceUserFunction=user_function))
+    return obj, user_function

@@ -1,0 +1,424 @@
+"""`gearbox-mbs mesh`: geometry and mesh stiffness of one stage, as a dict, text, CSV or PNG.
+
+`mesh_report(config, stage_number)` is pure (no printing, no files): it returns the figures of
+one stage as a JSON-ready dict (keys in DESIGN.md, SI units unless the key or `units` says
+otherwise). `run_mesh_command(args)` is the command-line front end: it computes everything
+first and only then writes, each file to a temporary name renamed into place, so a failure
+leaves no half-written file.
+
+Stiffness figures:
+- `tvms`: unworn time-varying mesh stiffness K(s) of the paper's Eq. 1 (sum over slices in
+  contact, user_forces.mesh_stiffness.mesh_stiffness) over one mesh period, N/m along the
+  transverse line of action; `mean_per_width_n_mm_um` is its mean per unit face width in ISO's
+  units, to compare with `iso6336.c_gamma_alpha`.
+- `loaded` (gearbox configs only): the secant stiffness N/TE at the quasi-static operating point
+  of the config's load (motor operating point solved by gearbox_mbs.plant), unworn and, for the
+  worn stage, with the config's wear map.
+- ISO 6336-1 method B values use the gear with fewer teeth as ISO's pinion (index 1), whichever
+  gear drives; blank data from web_thickness_ratio / rim_thickness_ratio (absent = solid).
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from user_forces.iso6336 import iso6336_stiffness
+from user_forces.mesh_stiffness import mesh_stiffness, slice_stiffness_table
+from user_forces.wear import seed_wear_map
+
+from .config import GearboxConfig, GearConfig, StageConfig, load_config
+from .errors import ConfigError
+from .mesh_setup import PROFILE_POINTS
+
+TVMS_POINTS = 256  # roll positions per mesh period for the unworn TVMS
+REVOLUTION_POINTS_PER_PERIOD = 64  # roll positions per mesh period over a revolution (plot, CSV)
+PLOT_SEVERITIES = (0.0, 0.05, 0.1, 0.2)
+N_PER_MM_UM = 1e9  # 1 N/(mm um) = 1e9 N/m per m of face width
+
+
+# ----------------------------------------------------------------------------- the pure part
+def mesh_report(config: GearboxConfig, stage_number: int, loaded=None) -> dict:
+    """Geometry and stiffness of stage `stage_number` (1-based) as a JSON-ready dict.
+
+    Raises ConfigError for a stage that does not exist or blank data ISO cannot use.
+    Keys (at least): contact_ratio, overlap_ratio, base_pitch_m, path_of_contact_m,
+    iso6336.{c_prime_th, c_prime, c_gamma_alpha, c_gamma_beta} (N/(mm um)),
+    tvms.{mean, min, max} (N/m, unworn, one mesh period). See the module docstring.
+    `loaded` is a precomputed `loaded_stiffness(config, stage_number)` (else computed here).
+    """
+    stage = config.stage(stage_number)
+    g = stage.geometry
+    positions, k = unworn_tvms(config, stage)
+    axial_span = g.face_width_m * math.tan(g.base_helix_angle_rad)
+    report = {
+        "stage": stage_number,
+        "name": stage.name,
+        "units": "SI (m, rad/s, N/m) unless the key says otherwise; iso6336 in N/(mm um)",
+        "contact_ratio": g.transverse_contact_ratio,
+        "overlap_ratio": g.overlap_ratio,
+        "total_contact_ratio": g.total_contact_ratio,
+        "base_pitch_m": g.base_pitch_m,
+        "path_of_contact_m": g.path_of_contact_m,
+        "axial_span_m": axial_span,
+        "regime": "b tan(beta_b) > L_CD" if axial_span > g.path_of_contact_m else "b tan(beta_b) < L_CD",
+        "center_distance_m": g.center_distance_m,
+        "normal_module_m": g.normal_module_m,
+        "transverse_module_m": g.transverse_module_m,
+        "face_width_m": g.face_width_m,
+        "normal_pressure_angle_deg": math.degrees(g.normal_pressure_angle_rad),
+        "transverse_pressure_angle_deg": math.degrees(g.transverse_pressure_angle_rad),
+        "working_pressure_angle_deg": math.degrees(g.working_pressure_angle_rad),
+        "helix_angle_deg": math.degrees(g.helix_angle_rad),
+        "base_helix_angle_deg": math.degrees(g.base_helix_angle_rad),
+        "gear_ratio": g.gear_ratio,
+        "driver": _gear_entry(stage.driver, g.gear1),
+        "driven": _gear_entry(stage.driven, g.gear2),
+        "iso6336": iso_stiffness(stage, f"stage[{stage_number - 1}]"),
+        "tvms": {
+            "mean": float(k.mean()),
+            "min": float(k.min()),
+            "max": float(k.max()),
+            "peak_to_peak_over_mean": float((k.max() - k.min()) / k.mean()),
+            "mean_per_width_n_mm_um": float(k.mean() / g.face_width_m / N_PER_MM_UM),
+            "points_per_mesh_period": TVMS_POINTS,
+            "slices": stage.slices,
+            "units": "N/m along the transverse line of action; mean_per_width in N/(mm um)",
+        },
+        "loaded": None,
+    }
+    if loaded is None:
+        loaded = loaded_stiffness(config, stage_number)
+    if loaded is not None:
+        report["loaded"] = {key: value for key, value in loaded.items() if not key.startswith("_")}
+    return report
+
+
+def _gear_entry(gear: GearConfig, geo) -> dict:
+    return {
+        "teeth": gear.teeth,
+        "profile_shift": gear.profile_shift,
+        "pitch_radius_m": geo.pitch_radius_m,
+        "base_radius_m": geo.base_radius_m,
+        "tip_radius_m": geo.tip_radius_m,
+        "root_radius_m": geo.root_radius_m,
+        "bore_radius_m": geo.bore_radius_m,
+        "tip_tooth_thickness_m": geo.tip_tooth_thickness_m,
+    }
+
+
+def _slice_table(config: GearboxConfig, stage: StageConfig):
+    return slice_stiffness_table(stage.geometry, youngs_modulus_pa=config.material.youngs_modulus_pa,
+                                 poisson_ratio=config.material.poisson_ratio, n_slices=stage.slices)
+
+
+def unworn_tvms(config: GearboxConfig, stage: StageConfig, points=TVMS_POINTS, table=None):
+    """(roll positions s (m), K(s) (N/m)) of the unworn stage over one mesh period, `points` long."""
+    g = stage.geometry
+    table = table or _slice_table(config, stage)
+    s = np.arange(points) * g.base_pitch_m / points
+    return s, mesh_stiffness(s, g, table, stage.slices)
+
+
+def _blank(gear: GearConfig, path: str):
+    web, rim = gear.web_thickness_ratio, gear.rim_thickness_ratio
+    if web is None and rim is None:
+        return None
+    if web is None or rim is None:
+        missing = "web_thickness_ratio" if web is None else "rim_thickness_ratio"
+        raise ConfigError(f"{path}.{missing} is missing: a webbed blank needs both web_thickness_ratio "
+                          f"(allowed [0.2, 1.2]) and rim_thickness_ratio (allowed (0, 20]); give neither for a solid one")
+    return {"web_thickness_ratio": web, "rim_thickness_ratio": rim}
+
+
+def iso_stiffness(stage: StageConfig, path="stage") -> dict:
+    """ISO 6336-1 method B stiffness of the stage (N/(mm um)); ISO's pinion is the smaller gear.
+    `path` prefixes the config keys in error messages (e.g. "stage[0]")."""
+    g = stage.geometry
+    gears = [("driver", stage.driver), ("driven", stage.driven)]
+    if stage.driven.teeth < stage.driver.teeth:
+        gears.reverse()
+    (name1, p), (name2, w) = gears
+    try:
+        r = iso6336_stiffness(
+            teeth_1=p.teeth, teeth_2=w.teeth, profile_shift_1=p.profile_shift, profile_shift_2=w.profile_shift,
+            helix_angle_rad=g.helix_angle_rad, normal_pressure_angle_rad=g.normal_pressure_angle_rad,
+            face_width_m=g.face_width_m, transverse_contact_ratio=g.transverse_contact_ratio,
+            rack_dedendum_coefficient=stage.dedendum_coefficient,
+            blank_1=_blank(p, f"{path}.{name1}"), blank_2=_blank(w, f"{path}.{name2}"))
+    except ValueError as e:
+        raise ConfigError(f"{path}: outside the range of ISO 6336-1 method B ({e})") from None
+    out = {key: float(r[key]) for key in ("c_prime_th", "c_prime", "c_gamma_alpha", "c_gamma_beta", "q_prime",
+                                          "z_n1", "z_n2", "C_M", "C_R", "C_B")}
+    out["pinion"] = name1
+    out["units"] = "N/(mm um) per unit face width (q_prime in mm um/N)"
+    return out
+
+
+def _worn_stage(config: GearboxConfig, stage_number: int) -> bool:
+    w = config.wear
+    return (config.is_gearbox and w is not None and w.model != "none" and w.severity > 0.0
+            and w.stage == stage_number)
+
+
+def loaded_stiffness(config: GearboxConfig, stage_number: int):
+    """Loaded (secant) mesh stiffness at the config's operating point, or None without dynamics.
+
+    Returns a dict: operating point, unworn mean/min/max (N/m) over one mesh period and, for the
+    worn stage, the worn figures over one revolution of the worn gear. Keys starting with "_"
+    hold the tables (for the CSV) and are not part of the JSON.
+    """
+    if not config.is_gearbox:
+        return None
+    from user_forces.mesh_tables import OperatingPoint
+
+    from .mesh_setup import stage_mesh
+    from .plant import dof, gearbox_plant
+
+    plant = gearbox_plant(config)
+    index = stage_number - 1
+    if index == 0:
+        torque, speed = plant.operating["driver_torque_nm"], plant.speeds_rad_s[dof(0, "t")]
+    else:
+        s2 = config.stages[1]
+        torque = plant.operating["load_torque_nm"] * s2.driver.teeth / s2.driven.teeth
+        speed = plant.speeds_rad_s[dof(2, "t")]
+    op = OperatingPoint(float(torque), float(speed))
+    unworn = stage_mesh(config, index, op, None).table
+    out = {
+        "driver_torque_nm": op.driver_torque_nm,
+        "driver_speed_rpm": op.driver_speed_rad_s * 30.0 / math.pi,
+        "unworn_mean_n_m": float(unworn.loaded_stiffness_n_m.mean()),
+        "unworn_min_n_m": float(unworn.loaded_stiffness_n_m.min()),
+        "unworn_max_n_m": float(unworn.loaded_stiffness_n_m.max()),
+        "wear": None,
+        "_unworn_table": unworn,
+    }
+    if _worn_stage(config, stage_number):
+        w = config.wear
+        sm = plant.meshes[index].stage_mesh
+        k = sm.table.loaded_stiffness_n_m
+        out["wear"] = {
+            "model": w.model,
+            "severity": w.severity,
+            "worn_gear": w.worn_gear,
+            "worn_teeth": sm.worn_teeth,
+            "mean_n_m": float(k.mean()),
+            "min_n_m": float(k.min()),
+            "max_n_m": float(k.max()),
+            "relative_change_of_mean": float(k.mean() / unworn.loaded_stiffness_n_m.mean() - 1.0),
+            "span": "one revolution of the worn gear",
+        }
+        out["_worn_table"] = sm.table
+    return out
+
+
+def worn_gear_of(config: GearboxConfig, stage: StageConfig):
+    """("driver"|"driven", GearConfig, base radius m, angle of max wear rad) of the gear the plot wears."""
+    name = config.wear.worn_gear if config.wear is not None else "driven"
+    theta_c = config.wear.max_wear_angle_rad if config.wear is not None else 0.0
+    gear, geo = (stage.driven, stage.geometry.gear2) if name == "driven" else (stage.driver, stage.geometry.gear1)
+    return name, gear, geo.base_radius_m, theta_c
+
+
+def seed_revolution_curves(config: GearboxConfig, stage: StageConfig, severities=PLOT_SEVERITIES,
+                           roll_positions_m=None):
+    """Mesh stiffness K(s) (N/m) of the stage with the `seed` wear model on its worn gear.
+
+    Returns (s (m), {severity: K}) with s over one revolution of the worn gear unless
+    `roll_positions_m` is given. Severity 0 is the unworn stiffness.
+    """
+    g = stage.geometry
+    _, gear, _, theta_c = worn_gear_of(config, stage)
+    teeth = gear.teeth
+    table = _slice_table(config, stage)
+    if roll_positions_m is None:
+        n = teeth * REVOLUTION_POINTS_PER_PERIOD
+        roll_positions_m = np.arange(n) * g.base_pitch_m / REVOLUTION_POINTS_PER_PERIOD
+    s = np.asarray(roll_positions_m, dtype=float)
+    prof = np.linspace(0.0, g.path_of_contact_m, PROFILE_POINTS)
+    slices = (np.arange(stage.slices) + 0.5) * g.face_width_m / stage.slices
+    curves = {}
+    for sev in severities:
+        if sev == 0.0:
+            curves[sev] = mesh_stiffness(s, g, table, stage.slices)
+        else:
+            wmap = seed_wear_map(teeth, prof, slices, g.path_of_contact_m, sev, theta_c)
+            curves[sev] = mesh_stiffness(s, g, table, stage.slices, wear=wmap, worn_teeth=teeth)
+    return s, curves
+
+
+# ----------------------------------------------------------------------------- outputs
+def tvms_csv_text(config: GearboxConfig, stage_number: int, loaded=None) -> str:
+    """CSV text: block 1 the unworn K over one mesh period; block 2 (worn stage only) the loaded
+    stiffness over one revolution of the worn gear, unworn and worn. `loaded` as in mesh_report."""
+    stage = config.stage(stage_number)
+    g = stage.geometry
+    s, k = unworn_tvms(config, stage)
+    lines = [
+        f"# gearbox-mbs mesh: stage {stage_number} ({stage.name}), {stage.driver.teeth}/{stage.driven.teeth} teeth",
+        "# Block 1: unworn mesh stiffness over one mesh period (the paper's Eq. 1).",
+        "#   roll_position_m: s = r_b1 theta_1, position of the driver along the line of action (m)",
+        "#   mesh_stiffness_n_m: K(s), sum of the slice stiffnesses in contact (N/m)",
+        "roll_position_m,mesh_stiffness_n_m",
+    ]
+    lines += [f"{a:.9e},{b:.9e}" for a, b in zip(s, k)]
+    if loaded is None and _worn_stage(config, stage_number):
+        loaded = loaded_stiffness(config, stage_number)
+    if loaded is not None and loaded.get("wear") is not None:
+        worn = loaded["_worn_table"]
+        unworn = loaded["_unworn_table"]
+        w = loaded["wear"]
+        rb_worn = g.gear2.base_radius_m if w["worn_gear"] == "driven" else g.gear1.base_radius_m
+        s2 = worn.roll_positions_m
+        k_unworn = np.interp(s2, unworn.roll_positions_m, unworn.loaded_stiffness_n_m, period=unworn.roll_period_m)
+        lines += [
+            "",
+            f"# Block 2: loaded (secant N/TE) mesh stiffness over one revolution of the worn {w['worn_gear']} gear "
+            f"({w['worn_teeth']} teeth), wear model {w['model']} severity {w['severity']:g},",
+            f"#   at the operating point: driver torque {loaded['driver_torque_nm']:.6g} N m, "
+            f"driver speed {loaded['driver_speed_rpm']:.6g} rpm.",
+            "#   roll_position_m: s = r_b1 theta_1 (m); worn_gear_rotation_deg: s / r_b(worn gear) (deg)",
+            "#   loaded_stiffness_unworn_n_m, loaded_stiffness_worn_n_m: N/m",
+            "roll_position_m,worn_gear_rotation_deg,loaded_stiffness_unworn_n_m,loaded_stiffness_worn_n_m",
+        ]
+        lines += [f"{a:.9e},{math.degrees(a / rb_worn):.6f},{b:.9e},{c:.9e}"
+                  for a, b, c in zip(s2, k_unworn, worn.loaded_stiffness_n_m)]
+    return "\n".join(lines) + "\n"
+
+
+def plot_png_bytes(config: GearboxConfig, stage_number: int) -> bytes:
+    """PNG of the stage's mesh stiffness over one revolution of the worn gear, seed wear model,
+    severities PLOT_SEVERITIES (the paper's Figs. 4-5), with a zoom on three mesh periods."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    stage = config.stage(stage_number)
+    g = stage.geometry
+    worn_name, gear, rb_worn, theta_c = worn_gear_of(config, stage)
+    teeth = gear.teeth
+    s, curves = seed_revolution_curves(config, stage)
+    to_deg = 180.0 / math.pi / rb_worn  # roll position (m) -> worn-gear rotation (deg)
+    # Zoom: three mesh periods centred on the engagement of the most worn tooth.
+    k_max = int(round((theta_c % (2 * math.pi)) / (2 * math.pi) * teeth)) % teeth
+    centre = k_max * g.base_pitch_m + 0.5 * (g.path_of_contact_m + g.face_width_m * math.tan(g.base_helix_angle_rad))
+    s_zoom = np.linspace(centre - 1.5 * g.base_pitch_m, centre + 1.5 * g.base_pitch_m, 601)
+    _, zoom = seed_revolution_curves(config, stage, roll_positions_m=s_zoom)
+
+    fig = Figure(figsize=(10, 7.5), dpi=110, layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1)
+    colours = ("black", "tab:blue", "tab:orange", "tab:red", "tab:green", "tab:purple")
+    for (sev, k), colour in zip(curves.items(), colours):
+        label = "severity 0 (unworn)" if sev == 0 else f"severity {sev:g}"
+        ax1.plot(s * to_deg, k / 1e6, color=colour, lw=1.0 if sev else 1.4, label=label)
+        ax2.plot(s_zoom * to_deg, zoom[sev] / 1e6, color=colour, lw=1.2 if sev else 1.6, label=label)
+    ax1.set_xlim(0.0, 360.0)
+    ax1.set_xticks(np.arange(0, 361, 30))
+    ax1.set_xlabel(f"worn-gear rotation (deg); tooth k enters contact at k \u00d7 {360.0 / teeth:.2f} deg "
+                   f"(one mesh period)")
+    ax1.set_ylabel("mesh stiffness (N/\u00b5m)")
+    fig.suptitle(f"Stage {stage_number} ({stage.name}), {stage.driver.teeth}/{stage.driven.teeth} teeth: mesh "
+                 f"stiffness over one revolution of the worn {worn_name} gear ({teeth} teeth), seed wear model\n"
+                 f"tooth k loses contact over \u03b4_k = severity \u00b7 L_CD \u00b7 cos\u00b2((\u03b8_k \u2212 "
+                 f"\u03b8_c)/2) from the start of the path; most worn tooth at \u03b8_c = "
+                 f"{math.degrees(theta_c) % 360:.0f} deg", fontsize=10)
+    ax1.grid(True, alpha=0.3)
+    ax2.set_xlabel("worn-gear rotation (deg)")
+    ax2.set_ylabel("mesh stiffness (N/\u00b5m)")
+    ax2.set_title(f"Zoom: three mesh periods around the engagement of the most worn tooth (tooth {k_max}); "
+                  f"\u03b5\u03b1 = {g.transverse_contact_ratio:.3f}, \u03b5\u03b2 = {g.overlap_ratio:.3f}",
+                  fontsize=10)
+    ax2.grid(True, alpha=0.3)
+    handles, labels = ax1.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(curves), fontsize=9)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def format_text(report: dict) -> str:
+    """A short human-readable table of a mesh report."""
+    r, iso, tv = report, report["iso6336"], report["tvms"]
+    d, n = r["driver"], r["driven"]
+    rows = [
+        f"stage {r['stage']} ({r['name']}): driver {d['teeth']} teeth -> driven {n['teeth']} teeth",
+        f"  normal module               {r['normal_module_m'] * 1e3:10.4g} mm",
+        f"  helix / base helix angle    {r['helix_angle_deg']:10.4g} / {r['base_helix_angle_deg']:.4g} deg",
+        f"  working pressure angle      {r['working_pressure_angle_deg']:10.4g} deg",
+        f"  center distance             {r['center_distance_m'] * 1e3:10.4f} mm",
+        f"  face width                  {r['face_width_m'] * 1e3:10.4g} mm",
+        f"  tip diameters               {2e3 * d['tip_radius_m']:10.4f} / {2e3 * n['tip_radius_m']:.4f} mm",
+        f"  base diameters              {2e3 * d['base_radius_m']:10.4f} / {2e3 * n['base_radius_m']:.4f} mm",
+        f"  base pitch                  {r['base_pitch_m'] * 1e3:10.4f} mm",
+        f"  path of contact L_CD        {r['path_of_contact_m'] * 1e3:10.4f} mm",
+        f"  b tan(beta_b)               {r['axial_span_m'] * 1e3:10.4f} mm   ({r['regime']})",
+        f"  contact ratio eps_a         {r['contact_ratio']:10.4f}",
+        f"  overlap ratio eps_b         {r['overlap_ratio']:10.4f}",
+        f"  total contact ratio         {r['total_contact_ratio']:10.4f}",
+        f"  TVMS unworn mean / min / max {tv['mean'] / 1e6:9.1f} / {tv['min'] / 1e6:.1f} / {tv['max'] / 1e6:.1f} N/um",
+        f"  TVMS mean per face width    {tv['mean_per_width_n_mm_um']:10.3f} N/(mm um)",
+        f"  ISO 6336 c'_th / c'         {iso['c_prime_th']:10.3f} / {iso['c_prime']:.3f} N/(mm um)",
+        f"  ISO 6336 c_gamma_alpha      {iso['c_gamma_alpha']:10.3f} N/(mm um)  (c_gamma_beta {iso['c_gamma_beta']:.3f})",
+    ]
+    lo = r.get("loaded")
+    if lo:
+        rows.append(f"  operating point             {lo['driver_torque_nm']:10.4g} N m at {lo['driver_speed_rpm']:.4g} rpm "
+                    f"(driver)")
+        rows.append(f"  loaded stiffness unworn     {lo['unworn_mean_n_m'] / 1e6:10.1f} N/um mean")
+        w = lo.get("wear")
+        if w:
+            rows.append(f"  loaded stiffness worn       {w['mean_n_m'] / 1e6:10.1f} N/um mean "
+                        f"({w['model']} severity {w['severity']:g}, {100 * w['relative_change_of_mean']:+.2f} %)")
+    return "\n".join(rows)
+
+
+def _write_atomic(path: Path, data: bytes):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _output_path(option: str, value) -> Path:
+    p = Path(value)
+    if p.is_dir():
+        raise ConfigError(f"{option} {value}: is a directory, allowed a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ConfigError(f"{option} {value}: directory {parent} does not exist")
+    return p
+
+
+def run_mesh_command(args) -> int:
+    """`gearbox-mbs mesh`: print the report (text or --json), write --tvms-csv / --plot files."""
+    csv_path = _output_path("--tvms-csv", args.tvms_csv) if getattr(args, "tvms_csv", None) else None
+    plot_path = _output_path("--plot", args.plot) if getattr(args, "plot", None) else None
+    config = load_config(args.config, args.preset)
+    config.stage(args.stage)  # refuse a bad --stage before any work
+    loaded = loaded_stiffness(config, args.stage)
+    report = mesh_report(config, args.stage, loaded)
+    # Everything is computed before anything is written.
+    csv_bytes = tvms_csv_text(config, args.stage, loaded).encode() if csv_path else None
+    png_bytes = plot_png_bytes(config, args.stage) if plot_path else None
+    if csv_path:
+        _write_atomic(csv_path, csv_bytes)
+    if plot_path:
+        _write_atomic(plot_path, png_bytes)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_text(report))
+        for label, p in (("TVMS CSV", csv_path), ("plot", plot_path)):
+            if p:
+                print(f"  {label} written to {p}")
+    sys.stdout.flush()
+    return 0

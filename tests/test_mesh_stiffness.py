@@ -1,0 +1,132 @@
+"""Sliced mesh stiffness (user_forces/mesh_stiffness.py, mesh_tables.py) on the preset stages."""
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from gearbox_mbs.config import load_config
+from gearbox_mbs.mesh_report import mesh_report
+from gearbox_mbs.mesh_setup import PROFILE_POINTS, stage_wear_map
+from user_forces.mesh_stiffness import mesh_stiffness, slice_contacts, slice_stiffness_table
+from user_forces.mesh_tables import FrictionSpec, OperatingPoint, build_mesh_table
+from user_forces.tooth_compliance import hertz_stiffness
+from user_forces.wear import WearMap, seed_wear_map
+
+E, NU = 206e9, 0.3
+# Stage-1 operating point of the preset: 95 N m load x (59/13) x (47/58) = 349.4 N m on the
+# 59-tooth driver at about 202 rpm (README provenance table).
+STAGE1_OPERATING = OperatingPoint(349.38, 21.16)
+
+
+@functools.lru_cache(maxsize=1)
+def preset():
+    return load_config()
+
+
+@functools.lru_cache(maxsize=4)
+def table(stage_index, n_slices):
+    g = preset().stages[stage_index].geometry
+    return slice_stiffness_table(g, youngs_modulus_pa=E, poisson_ratio=NU, n_slices=n_slices)
+
+
+def revolution(stage):
+    """Roll positions (m) over one revolution of the stage's driven gear, 64 per mesh period."""
+    g = stage.geometry
+    return np.arange(stage.driven.teeth * 64) * g.base_pitch_m / 64
+
+
+def test_hertz_stiffness_of_checks_md():
+    # CHECKS.md: k_h = pi E w / (4 (1 - nu^2)) = 177.8 N/(mm um) per mm of width for E = 206 GPa,
+    # nu = 0.3. 0.05 %: the published figure has 4 significant digits.
+    k_per_mm = hertz_stiffness(E, NU, 1e-3) / 1e6  # N/um for a 1 mm slice = N/(mm um) per mm
+    assert k_per_mm == pytest.approx(177.8, rel=5e-4)
+    # The slice table of stage 1 uses exactly that Hertz term for its slice width b / 20.
+    t = table(0, 20)
+    w = preset().stages[0].face_width_m / 20
+    np.testing.assert_allclose(1.0 / t.compliance_parts["hertz"], math.pi * E * w / (4 * (1 - NU ** 2)), rtol=1e-12)
+
+
+@pytest.mark.parametrize("stage_number", [1, 2])
+def test_mean_tvms_per_width_is_near_iso_c_gamma_alpha(stage_number):
+    # ISO 6336-1 method B c_gamma_alpha is an empirical fit (to measurements and FE results)
+    # of the same quantity, the mean mesh stiffness per unit face width; the literature
+    # compares potential-energy models with it and finds agreement of the order of 10-30 %
+    # (C_M = 0.8 alone is a 20 % correction). +-35 % catches a unit slip or a lost term, which
+    # moves the stiffness by factors.
+    r = mesh_report(preset(), stage_number)
+    ratio = r["tvms"]["mean_per_width_n_mm_um"] / r["iso6336"]["c_gamma_alpha"]
+    assert 0.65 < ratio < 1.35
+    assert r["tvms"]["mean_per_width_n_mm_um"] == pytest.approx(
+        r["tvms"]["mean"] / r["face_width_m"] / 1e9, rel=1e-12)
+
+
+def test_tvms_converges_with_slices():
+    # 20 slices (the preset) against 80: the mean over a mesh period within 1 %.
+    g = preset().stages[0].geometry
+    s = np.arange(256) * g.base_pitch_m / 256
+    k20 = mesh_stiffness(s, g, table(0, 20), 20)
+    k80 = mesh_stiffness(s, g, table(0, 80), 80)
+    assert k20.mean() == pytest.approx(k80.mean(), rel=1e-2)
+
+
+def _seed_map(stage, severity, teeth):
+    g = stage.geometry
+    return seed_wear_map(teeth, np.linspace(0.0, g.path_of_contact_m, PROFILE_POINTS),
+                         (np.arange(stage.slices) + 0.5) * g.face_width_m / stage.slices,
+                         g.path_of_contact_m, severity, 0.0)
+
+
+SEVERITIES = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+
+
+def test_stiffness_falls_monotonically_with_seed_wear():
+    # The paper's Figs. 4-5: more wear, less contact, lower stiffness. Seed model on the
+    # 13-tooth driven gear of stage 1, one revolution; strict decrease of the mean.
+    stage = preset().stages[0]
+    g, teeth, s = stage.geometry, stage.driven.teeth, revolution(stage)
+    means = []
+    for sev in SEVERITIES:
+        wear = _seed_map(stage, sev, teeth) if sev else None
+        means.append(mesh_stiffness(s, g, table(0, 20), stage.slices, wear=wear, worn_teeth=teeth).mean())
+    assert np.all(np.diff(means) < 0), means
+
+
+def test_loaded_stiffness_falls_monotonically_with_archard_wear():
+    # Archard depth maps scale with severity (same seed, same tooth factors): every gap grows,
+    # the TE carrying the load grows, the secant stiffness N/TE of build_mesh_table falls.
+    config = preset()
+    stage = config.stages[0]
+    wear_cfg = dataclasses.replace(config.wear, model="archard")
+    means = []
+    for sev in SEVERITIES:
+        wmap, teeth = stage_wear_map(config, stage, table(0, 20), STAGE1_OPERATING, wear_cfg, sev)
+        mt = build_mesh_table(stage.geometry, table(0, 20), n_slices=stage.slices, operating=STAGE1_OPERATING,
+                              friction=FrictionSpec("none"), youngs_modulus_pa=E, poisson_ratio=NU,
+                              points_per_mesh_period=32, wear=wmap, worn_teeth=teeth)
+        means.append(mt.mean_stiffness_n_m)
+    assert np.all(np.diff(means) < 0), means
+
+
+def test_a_worn_tooth_lowers_the_stiffness_only_while_it_is_in_contact():
+    # Only tooth 4 of the 13-tooth gear loses contact (seed model, delta = 0.3 L_CD). Over one
+    # revolution the stiffness must equal the unworn one exactly wherever tooth 4's pair is off
+    # the path, and be lower somewhere while it is on it.
+    stage = preset().stages[0]
+    g, teeth, s = stage.geometry, stage.driven.teeth, revolution(stage)
+    full = _seed_map(stage, 0.3, 1)  # one tooth at theta_c: delta = 0.3 L_CD
+    depth = np.zeros((teeth,) + full.depth_m.shape[1:])
+    worn_tooth = 4
+    depth[worn_tooth] = full.depth_m[0]
+    wmap = WearMap(depth, full.profile_positions_m, full.slice_positions_m, "seed")
+    k_unworn = mesh_stiffness(s, g, table(0, 20), stage.slices)
+    k_worn = mesh_stiffness(s, g, table(0, 20), stage.slices, wear=wmap, worn_teeth=teeth)
+    on_path = slice_contacts(s, g, stage.slices).weight > 0  # unworn: where each pair touches
+    tooth = slice_contacts(s, g, stage.slices, wear=wmap, worn_teeth=teeth).tooth
+    engaged = np.any(on_path & (tooth == worn_tooth), axis=(1, 2))
+    assert 0 < engaged.sum() < s.size
+    np.testing.assert_array_equal(k_worn[~engaged], k_unworn[~engaged])
+    assert np.all(k_worn[engaged] <= k_unworn[engaged])
+    assert np.any(k_worn[engaged] < 0.97 * k_unworn[engaged])
