@@ -205,7 +205,8 @@ class ReferenceModel:
     def _rhs_dev(self, t, z):
         y = z + self._y_ref(t)
         f, _, _, _ = self._core(y)
-        return np.concatenate((y[N_DOF:] - self._w_nom, np.multiply(f, self.inv_mass)))
+        # d(q - q_ref)/dt = v - omega_nom = the velocity part of z.
+        return np.concatenate((z[N_DOF:], np.multiply(f, self.inv_mass)))
 
     def _powers(self, y, f=None, meshes=None, t_motor=None, t_load=None):
         if f is None:
@@ -252,12 +253,13 @@ class ReferenceModel:
         q = np.asarray(q, float)
         v = np.asarray(v, float)
         kinetic = 0.5 * float(np.sum(self.mass * v * v))
+        ql = q.tolist()
         elastic = 0.0
         for i, g in enumerate(self.plant.gears):
-            elastic += 0.5 * g.radial_stiffness_n_m * (q[dof(i, "x")] ** 2 + q[dof(i, "y")] ** 2)
-            elastic += 0.5 * g.axial_stiffness_n_m * q[dof(i, "z")] ** 2
+            elastic += 0.5 * g.radial_stiffness_n_m * (ql[dof(i, "x")] ** 2 + ql[dof(i, "y")] ** 2)
+            elastic += 0.5 * g.axial_stiffness_n_m * ql[dof(i, "z")] ** 2
         for sh in self.plant.shafts:
-            elastic += 0.5 * sh.stiffness_nm_rad * (q[sh.dof_a] - q[sh.dof_b]) ** 2
+            elastic += 0.5 * sh.stiffness_nm_rad * (ql[sh.dof_a] - ql[sh.dof_b]) ** 2
         _, meshes, _, _ = self._core(np.concatenate((q, v)))
         mesh = sum(0.5 * (n_t - damp) * te for (te, ter, n_t, damp, fr, t1, t2) in meshes)
         return {"kinetic_j": kinetic, "elastic_j": elastic, "mesh_elastic_approx_j": mesh,
@@ -356,8 +358,8 @@ class ReferenceModel:
         wall0 = time.perf_counter()
         if method.lower() == "rk4":
             h, n_sub = self._fit_step(time_step_s or self.default_time_step_s(sample_rate_hz), sample_rate_hz)
-            z_out, z_end, nfev = self._rk4(self._rhs_dev, np.zeros(2 * N_DOF), settle_time_s, h, n_sub, len(t_out),
-                                           t_end)
+            z_out, z_end, nfev, t_end = self._rk4(self._rhs_dev, np.zeros(2 * N_DOF), settle_time_s, h, n_sub,
+                                                  len(t_out), t_end)
             info.update(time_step_s=h, steps_per_sample=n_sub, nfev=nfev)
         else:
             atol = self._default_atol(rtol) if atol is None else atol
@@ -377,7 +379,8 @@ class ReferenceModel:
     @staticmethod
     def _rk4(fun, z, t_start_out, h, n_sub, n_out, t_end):
         """Fixed-step RK4 from t = 0: reach t_start_out (steps of at most h), then steps of h,
-        recording every n_sub-th state; continue to t_end. Returns (states (n_out, len(z)), final, nfev)."""
+        recording every n_sub-th state; continue to t_end (rounded to whole steps).
+        Returns (states (n_out, len(z)), final state, nfev, final time)."""
         nfev = 0
 
         def step(t, z, dt):
@@ -406,7 +409,9 @@ class ReferenceModel:
                 break
             z = step(t_start_out + i * h, z, h)
         nfev += 4 * n_steps
-        return out, z, nfev
+        if k < n_out:
+            raise ValueError("rk4: the output grid extends beyond the end of the integration")
+        return out, z, nfev, t_start_out + n_steps * h
 
     def sensors(self, t, y) -> dict:
         """Sensor arrays (SIGNAL_NAMES, SI) at absolute states y (n, 36) (t (n,) unused: the
@@ -437,7 +442,7 @@ class ReferenceModel:
         y = z + self._y_ref(t)
         f, meshes, t_motor, t_load = self._core(y)
         p = self._powers(y, f, meshes, t_motor, t_load)
-        return np.concatenate((y[N_DOF:] - self._w_nom, np.multiply(f, self.inv_mass), p))
+        return np.concatenate((z[N_DOF:], np.multiply(f, self.inv_mass), p))
 
     def energy_balance(self, t0_s, t1_s, method="DOP853", rtol=1e-10, time_step_s=None) -> EnergyBalance:
         """Integrated power balance over [t0_s, t1_s], starting from the loaded steady state at t = 0.
@@ -452,8 +457,10 @@ class ReferenceModel:
         nw = len(WORK_NAMES)
         zw0 = np.zeros(2 * N_DOF + nw)
         if method.lower() == "rk4":
-            h = time_step_s or self._fit_step(self.default_time_step_s(1e4), 1e4)[0]
-            states, _, _ = self._rk4(self._rhs_work, zw0, t0_s, h, int(round((t1_s - t0_s) / h)), 2, t1_s)
+            h = time_step_s or self.default_time_step_s(1e4)
+            n = max(1, int(math.ceil((t1_s - t0_s) / h - 1e-9)))
+            h = (t1_s - t0_s) / n  # whole steps over the window
+            states, _, _, _ = self._rk4(self._rhs_work, zw0, t0_s, h, n, 2, t1_s)
             a, b = states[0], states[1]
         else:
             sol = solve_ivp(self._rhs_work, (0.0, t1_s), zw0, method=method, t_eval=[t0_s, t1_s], rtol=rtol,
@@ -469,4 +476,5 @@ class ReferenceModel:
         de = eb["elastic_j"] - ea["elastic_j"]
         residual = (work["driver_in_j"] - work["load_out_j"] - work["friction_loss_j"] - work["mesh_damping_loss_j"]
                     - work["bearing_shaft_damping_loss_j"] - work["mesh_elastic_work_j"] - dk - de)
-        return EnergyBalance(t0_s, t1_s, work, dk, de, residual, residual / work["driver_in_j"])
+        return EnergyBalance(t0_s, t1_s, work, float(dk), float(de), float(residual),
+                             float(residual / work["driver_in_j"]))

@@ -2,15 +2,19 @@
 power and energy bookkeeping, spectral peaks."""
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 sys.exudynFast = True  # the build without range checks: 5-20 % faster (EXUDYN_NOTES.md)
-import exudyn as exu  # noqa: E402
+with contextlib.redirect_stdout(io.StringIO()):  # its import announces the fast build on stdout
+    import exudyn as exu  # noqa: E402
 
 from . import analysis  # noqa: E402
 from .config import GearboxConfig  # noqa: E402
@@ -280,8 +284,12 @@ def summarize(plant, t, signals, v, power, fs):
     if len(t) > 16:
         for stage, sensor in SPECTRUM_SENSORS.items():
             f, amp = analysis.amplitude_spectrum(signals[sensor], fs)
-            for p in analysis.mesh_peaks(f, amp, {stage: fm[stage]}, fr, harmonics=3,
-                                         stage_shafts={1: (1, 2), 2: (2, 3)}):
+            with warnings.catch_warnings():
+                # Short records blur the input-shaft sidebands; README says how long is enough.
+                warnings.simplefilter("ignore", RuntimeWarning)
+                found = analysis.mesh_peaks(f, amp, {stage: fm[stage]}, fr, harmonics=3,
+                                            stage_shafts={1: (1, 2), 2: (2, 3)})
+            for p in found:
                 peaks.append({"label": p["label"], "frequency_hz": _num(p["frequency_hz"]),
                               "amplitude": _num(p["amplitude"]), "expected_hz": _num(p["expected_hz"]),
                               "sensor": sensor})

@@ -1,0 +1,52 @@
+"""`gearbox-mbs simulate`: one run of the gearbox into a run directory."""
+from __future__ import annotations
+
+import sys
+
+from .config import load_config
+from .errors import ConfigError, SimulationFailed
+from .run_files import write_run_directory
+
+
+def run_overrides(args):
+    """Config overrides from the command-line flags shared by simulate and sweep."""
+    over = {}
+    if getattr(args, "wear_model", None) is not None:
+        over["wear.model"] = args.wear_model
+    if getattr(args, "severity", None) is not None:
+        if not 0.0 <= args.severity <= 1.0:
+            raise ConfigError(f"--severity {args.severity:g}: allowed values in [0, 1]")
+        over["wear.severity"] = args.severity
+    if getattr(args, "duration", None) is not None:
+        if not args.duration > 0:
+            raise ConfigError(f"--duration {args.duration:g}: allowed values > 0 s")
+        over["solver.duration_s"] = args.duration
+    if getattr(args, "sample_rate", None) is not None:
+        if not args.sample_rate > 0:
+            raise ConfigError(f"--sample-rate {args.sample_rate:g}: allowed values > 0 Hz")
+        over["solver.sample_rate_hz"] = args.sample_rate
+    if getattr(args, "time_step", None) is not None:
+        if not args.time_step > 0:
+            raise ConfigError(f"--time-step {args.time_step:g}: allowed values > 0 s")
+        over["solver.time_step_s"] = args.time_step
+    return over
+
+
+def run_simulate_command(args) -> int:
+    from .simulation import simulate
+
+    config = load_config(args.config, args.preset, run_overrides(args))
+    try:
+        result = simulate(config, progress=not args.quiet)
+    except SimulationFailed as e:
+        if e.partial is not None:
+            write_run_directory(args.out, e.partial, config.source, figures=False)
+            print(f"gearbox-mbs: partial results kept in {args.out} (marked failed in summary.json)", file=sys.stderr)
+        raise
+    write_run_directory(args.out, result, config.source)
+    s = result.summary
+    print(f"{args.out}: {s['simulated_time_s']:.3f} s simulated in {s['wall_time_s']:.2f} s "
+          f"(real-time factor {s['real_time_factor']:.2f}); fm1 {s['mesh_frequency_hz']['stage1']:.2f} Hz, "
+          f"fm2 {s['mesh_frequency_hz']['stage2']:.2f} Hz; driver {s['driver']['torque_nm']:.2f} N m at "
+          f"{s['driver']['speed_rpm']:.2f} rpm; energy balance error {s['energy_balance_error']:.2e}")
+    return 0

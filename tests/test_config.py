@@ -1,0 +1,106 @@
+"""Configuration and the preset (gearbox_mbs/config.py, presets/wind_turbine_rig.toml)."""
+
+import copy
+import math
+
+import pytest
+
+from gearbox_mbs.config import DEFAULT_PRESET, ConfigError, load_config, load_preset_data, parse_config, to_toml
+from gearbox_mbs.mesh_report import mesh_report
+from gearbox_mbs.plant import gearbox_plant
+
+CONTRACT_KEYS = ("contact_ratio", "overlap_ratio", "base_pitch_m", "path_of_contact_m")
+
+
+def test_preset_loads():
+    config = load_config()
+    assert DEFAULT_PRESET == "wind_turbine_rig"
+    assert config.is_gearbox and len(config.stages) == 2
+    # MODEL.md Sec. 7: the test gearbox 59/13 then 47/58 teeth, wear on stage 1.
+    assert [(s.driver.teeth, s.driven.teeth) for s in config.stages] == [(59, 13), (47, 58)]
+    assert config.wear.stage == 1
+    assert config.stages[0].face_width_m == pytest.approx(0.050)  # mm in the file, m inside
+    assert load_config(preset="wind_turbine_rig").stages == config.stages
+
+
+def test_preset_reproduces_the_seed_operating_point():
+    # CHECKS.md, last section (MODEL.md Sec. 7): with 59/13 then 47/58 teeth and the input at
+    # 202 rpm, fm1 = 198.6 Hz, fm2 = 718.1 Hz, intermediate 15.28 Hz, output 12.38 Hz.
+    # 0.3 %: the published figures have 4 digits and the motor operating point (slip at the
+    # preset load) sets the input speed to about 0.1 %.
+    plant = gearbox_plant(load_config())
+    fm1, fm2 = plant.mesh_frequencies_hz
+    w_in, w_mid, w_out = plant.shaft_speeds_rad_s
+    assert fm1 == pytest.approx(198.6, rel=3e-3)
+    assert fm2 == pytest.approx(718.1, rel=3e-3)
+    assert w_mid / (2 * math.pi) == pytest.approx(15.28, rel=3e-3)
+    assert w_out / (2 * math.pi) == pytest.approx(12.38, rel=3e-3)
+    assert w_in * 30 / math.pi == pytest.approx(202.0, rel=3e-3)
+
+
+def test_stage_1_is_in_the_papers_regime():
+    # MODEL.md Sec. 7: keep the paper's regime b tan(b_b) > L_CD for stage 1.
+    g = load_config().stages[0].geometry
+    assert g.face_width_m * math.tan(g.base_helix_angle_rad) > g.path_of_contact_m
+    assert mesh_report(load_config(), 1)["regime"] == "b tan(beta_b) > L_CD"
+
+
+def _error(edit):
+    data = load_preset_data("wind_turbine_rig")
+    edit(data)
+    with pytest.raises(ConfigError) as e:
+        parse_config(data)
+    message = str(e.value)
+    assert "\n" not in message
+    return message
+
+
+@pytest.mark.parametrize("edit, fragments", [
+    (lambda d: d["stage"][0].update(face_width_mm=-5.0), ("stage[0].face_width_mm", "(0, 2000]")),
+    (lambda d: d["stage"][1].update(slices=0), ("stage[1].slices", "[1, 400]")),
+    (lambda d: d["stage"][0].update(face_widht_mm=50.0), ("stage[0].face_widht_mm", "unknown key")),
+    (lambda d: d["wear"].update(severity=2), ("wear.severity", "[0, 1]")),
+    (lambda d: d["material"].update(poisson_ratio=0.6), ("material.poisson_ratio", "[0, 0.5)")),
+    (lambda d: d.pop("material"), ("[material]", "missing")),
+    (lambda d: d["stage"][0]["driven"].update(profile_shift=-0.3), ("stage[0].driven.profile_shift", "allowed >=")),
+])
+def test_bad_values_give_one_line_errors_naming_key_and_range(edit, fragments):
+    message = _error(edit)
+    for fragment in fragments:
+        assert fragment in message, message
+
+
+def test_undercut_limit_in_the_message_is_the_iso_one():
+    # Undercut limit of the 13-tooth helical gear: x_min = h_a* - z sin^2(a_t) / (2 cos b) (ISO 21771).
+    data = load_preset_data("wind_turbine_rig")
+    beta = math.radians(data["stage"][0]["helix_angle_deg"])
+    a_t = math.atan(math.tan(math.radians(20.0)) / math.cos(beta))
+    x_min = 1.0 - 13 * math.sin(a_t) ** 2 / (2 * math.cos(beta))
+    message = _error(lambda d: d["stage"][0]["driven"].update(profile_shift=round(x_min - 0.01, 3)))
+    assert f"{x_min:.3f}" in message
+
+
+def test_material_and_one_stage_are_enough_for_the_mesh_report(tmp_path):
+    data = load_preset_data("wind_turbine_rig")
+    minimal = {"material": data["material"], "stage": [data["stage"][1]]}
+    path = tmp_path / "one_stage.toml"
+    path.write_text(to_toml(minimal))
+    config = load_config(path)
+    assert not config.is_gearbox and config.wear is None
+    report = mesh_report(config, 1)
+    for key in CONTRACT_KEYS:
+        assert report[key] > 0
+    assert report["loaded"] is None  # no operating point without the dynamics sections
+    # The same stage as in the preset: the same geometry and unworn TVMS.
+    full = mesh_report(load_config(), 2)
+    assert report["tvms"]["mean"] == pytest.approx(full["tvms"]["mean"], rel=1e-12)
+    with pytest.raises(ConfigError, match="--stage 2: allowed 1..1"):
+        mesh_report(config, 2)
+
+
+def test_preset_round_trips_through_toml(tmp_path):
+    # A run directory stores the resolved config as TOML (DESIGN.md); it must read back the same.
+    data = load_preset_data("wind_turbine_rig")
+    path = tmp_path / "config.toml"
+    path.write_text(to_toml(copy.deepcopy(data)))
+    assert load_config(path).stages == load_config().stages
