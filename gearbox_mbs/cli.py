@@ -65,7 +65,7 @@ def build_parser():
                    help="sweep a config key over comma-separated values (repeatable)")
     p.add_argument("--wear-model", choices=("none", "seed", "archard"))
     p.add_argument("--duration", type=float)
-    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: number of cores, at most 2)")
     p.add_argument("--executor", choices=("process", "mpi"), default="process")
     p.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
     p.add_argument("--out", default="runs/sweep")

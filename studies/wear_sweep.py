@@ -1,0 +1,10 @@
+"""Wear-severity sweep: `python -m studies.wear_sweep [gearbox-mbs sweep options]`.
+
+A thin script over gearbox_mbs.sweep, the same code as `gearbox-mbs sweep`.
+"""
+import sys
+
+from gearbox_mbs.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["sweep"] + sys.argv[1:]))
