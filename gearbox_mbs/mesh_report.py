@@ -144,13 +144,14 @@ def iso_stiffness(stage: StageConfig, path="stage") -> dict:
     if stage.driven.teeth < stage.driver.teeth:
         gears.reverse()
     (name1, p), (name2, w) = gears
+    blank_1, blank_2 = _blank(p, f"{path}.{name1}"), _blank(w, f"{path}.{name2}")
     try:
         r = iso6336_stiffness(
             teeth_1=p.teeth, teeth_2=w.teeth, profile_shift_1=p.profile_shift, profile_shift_2=w.profile_shift,
             helix_angle_rad=g.helix_angle_rad, normal_pressure_angle_rad=g.normal_pressure_angle_rad,
             face_width_m=g.face_width_m, transverse_contact_ratio=g.transverse_contact_ratio,
             rack_dedendum_coefficient=stage.dedendum_coefficient,
-            blank_1=_blank(p, f"{path}.{name1}"), blank_2=_blank(w, f"{path}.{name2}"))
+            blank_1=blank_1, blank_2=blank_2)
     except ValueError as e:
         raise ConfigError(f"{path}: outside the range of ISO 6336-1 method B ({e})") from None
     out = {key: float(r[key]) for key in ("c_prime_th", "c_prime", "c_gamma_alpha", "c_gamma_beta", "q_prime",

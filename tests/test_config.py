@@ -104,3 +104,17 @@ def test_preset_round_trips_through_toml(tmp_path):
     path = tmp_path / "config.toml"
     path.write_text(to_toml(copy.deepcopy(data)))
     assert load_config(path).stages == load_config().stages
+
+
+def test_webbed_blank_needs_both_ratios_and_sets_iso_c_r():
+    # ISO 6336-1: C_R = 1 + ln(b_s/b) / (5 exp(s_R / (5 m_n))) for the webbed gear (CHECKS.md).
+    data = load_preset_data("wind_turbine_rig")
+    data["stage"][0]["driven"]["web_thickness_ratio"] = 0.5
+    with pytest.raises(ConfigError) as e:
+        mesh_report(parse_config(data), 1)
+    assert "stage[0].driven.rim_thickness_ratio is missing" in str(e.value) and "\n" not in str(e.value)
+    data["stage"][0]["driven"]["rim_thickness_ratio"] = 3.0
+    iso = mesh_report(parse_config(data), 1)["iso6336"]
+    assert iso["C_R"] == pytest.approx(1 + math.log(0.5) / (5 * math.exp(3.0 / 5)), rel=1e-12)
+    solid = mesh_report(load_config(), 1)["iso6336"]
+    assert iso["c_gamma_alpha"] == pytest.approx(solid["c_gamma_alpha"] * iso["C_R"], rel=1e-12)

@@ -190,3 +190,18 @@ def test_energy_balance_detects_an_unbooked_force(plant):
     eb = model.energy_balance(0.0, 0.01, method="rk4")
     ok = ReferenceModel(plant).energy_balance(0.0, 0.01, method="rk4")
     assert abs(eb.residual_j) > 1e3 * abs(ok.residual_j)
+
+
+def test_gapped_mesh_table_runs_and_balances():
+    """Archard wear leaves gaps between the slices (the gapped evaluator): same checks."""
+    plant = gearbox_plant(load_config(overrides={"wear.model": "archard", "wear.severity": 0.3}))
+    assert not plant.meshes[0].force.table.linear
+    model = ReferenceModel(plant)
+    f, meshes, _, _ = model._core(model.y0)
+    for gear in range(4):
+        for axis in "xyz":
+            assert abs(f[dof(gear, axis)]) < 1e-6 * meshes[0][2]
+    eb = model.energy_balance(0.0, 0.02, method="rk4")
+    assert abs(eb.residual_j) < 1e-4 * eb.work["friction_loss_j"]
+    run = model.solve(0.005, 1e4, method="rk4")
+    assert all(np.all(np.isfinite(x)) for x in run.signals.values())
