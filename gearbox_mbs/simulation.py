@@ -79,10 +79,11 @@ def choose_time_step(limit_s, sample_rate_hz, requested_s=None, safety=0.5):
 
 
 def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_rate_hz=None, time_step_s=None,
-             progress=False) -> SimulationResult:
+             progress=False, plant=None) -> SimulationResult:
     """Run the gearbox of `config` (severity 0..1 overrides wear.severity; durations in s,
-    rates in Hz). Raises ConfigError for bad input before anything runs and SimulationFailed
-    (with .partial, a SimulationResult marked failed) when the solution diverges."""
+    rates in Hz). `plant` replaces the plant built from config (for studies of variants).
+    Raises ConfigError for bad input before anything runs and SimulationFailed (with .partial,
+    a SimulationResult marked failed) when the solution diverges."""
     so = config.solver
     duration = so.duration_s if duration_s is None else duration_s
     fs = so.sample_rate_hz if sample_rate_hz is None else sample_rate_hz
@@ -92,7 +93,7 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     if time_step_s is not None and not time_step_s > 0:
         raise ConfigError(f"--time-step = {time_step_s}: allowed values > 0")
     requested = time_step_s if time_step_s is not None else so.time_step_s
-    plant = gearbox_plant(config, severity)
+    plant = gearbox_plant(config, severity) if plant is None else plant
     model = build_two_stage_gearbox(plant, 1.0 / fs)
     freqs = natural_frequencies_hz(model)
     limit = stability_limit_s(plant, freqs)
