@@ -87,7 +87,7 @@ def add_rotors_and_shafts(mbs, plant: GearboxPlant, planar):
                                  (LOAD, "load_rotor", plant.load_inertia_kg_m2)):
         node = mbs.AddNode(Node1D(name=name, referenceCoordinates=[0.0], initialCoordinates=[q0[index]],
                                   initialVelocities=[v0[index]]))
-        mbs.AddObject(ObjectRotationalMass1D(name=f"{name}_inertia", nodeNumber=node, physicsInertia=inertia))
+        mbs.AddObject(ObjectRotationalMass1D(name=f"{name}_inertia", nodeNumber=node, inertia=inertia))
         rotor_nodes[index] = node
 
     def theta_marker(index):

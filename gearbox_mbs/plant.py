@@ -214,9 +214,9 @@ def static_state(plant: GearboxPlant, iterations=10) -> np.ndarray:
     for _ in range(iterations):
         q_new = np.zeros(N_DOF)
         f2 = _mesh_force_for_torque(m2, m2.base_radius_1_m * q[dof(2, "t")], t_load)
-        t_gear3 = f2[0] * m2.base_radius_1_m - f2[3]
+        t_gear3 = f2[0] * m2.base_radius_1_m - f2[2]
         f1 = _mesh_force_for_torque(m1, m1.base_radius_1_m * q[dof(0, "t")], t_gear3)
-        t_gear1 = f1[0] * m1.base_radius_1_m - f1[3]
+        t_gear1 = f1[0] * m1.base_radius_1_m - f1[2]
         for mesh, (n_t, fr, _, _, _) in ((m1, f1), (m2, f2)):
             n, et = np.array(mesh.line_of_action), np.array(mesh.sliding_direction)
             for gear, sign in ((mesh.driver, -1.0), (mesh.driven, 1.0)):

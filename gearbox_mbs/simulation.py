@@ -115,7 +115,8 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     try:
         model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
     except Exception as e:  # Exudyn reports solver trouble as exceptions of its own
-        watch.failure = watch.failure or f"the solver stopped: {e}"
+        first = next((line.strip() for line in str(e).splitlines() if line.strip()), type(e).__name__)
+        watch.failure = watch.failure or f"the solver stopped ({first[:160]}); the solution had diverged"
     wall = time.perf_counter() - t0
     watch.finish()
 
@@ -123,7 +124,10 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     if watch.failure is None and not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         watch.failure = "the solution became NaN or infinite"
     window = (so.settle_time_s - 0.25 / fs, so.settle_time_s + duration + 0.25 / fs)
-    result = _result(plant, t, q, v, a, fs, window, wall, limit, freqs)
+    if watch.failure is None:
+        result = _result(plant, t, q, v, a, fs, window, wall, limit, freqs)
+    else:
+        result = _partial_result(plant, t, q, v, a, wall, window[0])
     result.summary["time_step_s"] = h
     if watch.failure is not None:
         result.failed, result.error = True, watch.failure
@@ -252,6 +256,20 @@ def sensor_signals(plant: GearboxPlant, q, v, a, meshes=None):
     signals["driver_torque_nm"] = np.array([plant.motor.torque(w) for w in v[:, DRIVER].tolist()])
     signals["load_torque_nm"] = np.array([plant.load.torque(w) for w in v[:, LOAD].tolist()])
     return signals
+
+
+def _partial_result(plant, t, q, v, a, wall, settle_s):
+    """What a diverged run computed: the stored states after settling (all of them if it
+    diverged while settling) as signals, no spectra or balances."""
+    good = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
+    if np.any(good & (t >= settle_s)):
+        good &= t >= settle_s
+    t, q, v, a = t[good], q[good], v[good], a[good]
+    with np.errstate(all="ignore"):
+        signals = sensor_signals(plant, q, v, a) if len(t) else {}
+    summary = {"status": "failed", "sensors": list(signals), "simulated_time_s": float(t[-1]) if len(t) else 0.0,
+               "wall_time_s": wall, "note": "partial run: states until the divergence, not decimated"}
+    return SimulationResult(t, signals, q, v, summary, plant)
 
 
 def _result(plant, t, q, v, a, fs, window, wall, limit, freqs):

@@ -29,7 +29,7 @@ def relative_rms_deviation(x, reference):
     return diff / ref if ref > 0 else (0.0 if diff == 0 else math.inf)
 
 
-def compare(config, *, severity=DEFAULT_SEVERITY, duration_s=0.5, tolerance=0.01, reference_method="DOP853",
+def compare(config, *, severity=DEFAULT_SEVERITY, duration_s=0.5, tolerance=0.01, reference_method="rk4",
             exudyn_plant=None, rtol=1e-9):
     """Run both models on one case and return the comparison dict (see README, validate).
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gearbox_mbs.config import load_config
-from gearbox_mbs.plant import DRIVER, LOAD, N_DOF, dof, gearbox_plant, transmission_error
+from gearbox_mbs.plant import LOAD, N_DOF, dof, gearbox_plant, transmission_error
 from gearbox_mbs.reference import SIGNAL_NAMES, ReferenceModel
 
 
@@ -70,9 +70,6 @@ def test_initial_state_balances_the_bearings(model, plant):
         assert abs(f[dof(gear, "t")]) < 1e-6 * n_scale * 0.05
 
 
-@pytest.mark.xfail(reason="plant.static_state subtracts friction torque 2 (f[3]) where the driver gear's torque "
-                          "needs friction torque 1 (f[2]): gears 1 and 3 start out of torque balance",
-                   strict=False)
 def test_initial_state_balances_the_driver_gears(model):
     f, meshes, _, _ = model._core(model.y0)
     for gear in (0, 2):

@@ -1,0 +1,104 @@
+"""Wear sweeps end to end on short simulations (issue 5)."""
+import csv
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gearbox_mbs.sweep import feature_columns, parse_param, run_sweep, sweep_cases
+from gearbox_mbs.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def three_case_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "s"
+    rows = run_sweep(severities=[0.0, 0.1, 0.2], duration_s=0.15, jobs=2, out=out, progress=False)
+    return out, rows
+
+
+def test_three_case_sweep_writes_one_row_and_run_directory_per_case(three_case_sweep):
+    out, rows = three_case_sweep
+    table = _rows(out / "sweep.csv")
+    assert [float(r["severity"]) for r in table] == [0.0, 0.1, 0.2]
+    assert all(r["status"] == "ok" for r in table), [r["error"] for r in table]
+    for column in ("severity", "status", "error", "driver_torque_nm", "driver_speed_rpm", "driver_power_w",
+                   "friction_loss_w", "amp_1fm1", "amp_2fm1+fr2", "amp_3fm2-fr3", "stage1_fm4", "stage1_ser"):
+        assert column in table[0]
+    assert set(feature_columns()) <= set(table[0])
+    for r in table:
+        assert (out / r["case"] / "summary.json").is_file()
+        assert float(r["driver_power_w"]) > 7000.0  # about 7.4 kW at the preset's operating point
+    assert (out / "sweep.png").is_file()
+
+
+def test_resume_skips_finished_cases(three_case_sweep, tmp_path):
+    out, _ = three_case_sweep
+    copy = tmp_path / "s"
+    shutil.copytree(out, copy)
+    kept = copy / "case000_severity0" / "summary.json"
+    before = kept.stat().st_mtime_ns
+    shutil.rmtree(copy / "case001_severity0.1")  # as if the sweep was interrupted before this case finished
+    rows = run_sweep(severities=[0.0, 0.1, 0.2], duration_s=0.15, jobs=1, out=copy, resume=True, progress=False)
+    assert sorted(r["case"] for r in rows) == ["case000_severity0", "case001_severity0.1", "case002_severity0.2"]
+    assert kept.stat().st_mtime_ns == before  # a finished case is not run again
+    assert (copy / "case001_severity0.1" / "summary.json").is_file()  # the missing one is
+    assert [r["status"] for r in _rows(copy / "sweep.csv")] == ["ok", "ok", "ok"]
+
+
+def test_failing_case_is_recorded_and_the_others_finish(tmp_path):
+    # A 1e-4 s step is above the RK4 stability limit (about 3e-5 s): that case fails, the other runs.
+    rows = run_sweep(severities=[0.05], params=[("solver.time_step_s", [2.5e-5, 1e-4])], duration_s=0.1, jobs=2,
+                     out=tmp_path / "f", progress=False)
+    status = {r["case"]: r for r in rows}
+    assert len(status) == 2
+    bad = [r for r in rows if r["status"] == "failed"]
+    good = [r for r in rows if r["status"] == "ok"]
+    assert len(bad) == 1 and len(good) == 1
+    assert "stability limit" in bad[0]["error"]
+    table = _rows(tmp_path / "f" / "sweep.csv")
+    assert {r["status"] for r in table} == {"ok", "failed"}
+
+
+def test_cases_are_the_cartesian_product():
+    cases = sweep_cases([0.0, 0.1], [("load.torque_nm", [80.0, 95.0, 110.0])])
+    assert len(cases) == 6
+    assert {"wear.severity": 0.1, "load.torque_nm": 110.0} in cases
+
+
+def test_bad_sweep_input_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(ConfigError, match="severities"):
+        run_sweep(severities=[0.1, 1.5], out=tmp_path / "x", progress=False)
+    with pytest.raises(ConfigError, match="KEY=v1"):
+        parse_param("load.torque_nm")
+    with pytest.raises(ConfigError, match="torque_nm"):
+        run_sweep(severities=[0.0], params=[("load.torque_nm", [-5.0])], out=tmp_path / "y", progress=False)
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_sweep_cli_bad_input_one_line_exit_2(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "gearbox_mbs", "sweep", "--severities", "0,-1", "--out",
+                        str(tmp_path / "z")], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 2
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    assert not (tmp_path / "z").exists()
+
+
+def test_mpi_executor_under_mpiexec(tmp_path):
+    pytest.importorskip("mpi4py", reason="mpi4py is the optional extra `mpi`; not installed here")
+    mpiexec = shutil.which("mpiexec")
+    if mpiexec is None:
+        pytest.skip("no mpiexec on PATH")
+    p = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "mpi4py.futures", "-m", "gearbox_mbs", "sweep",
+                        "--severities", "0,0.1", "--duration", "0.1", "--executor", "mpi", "--quiet", "--out",
+                        str(tmp_path / "m")], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    assert [r["status"] for r in _rows(tmp_path / "m" / "sweep.csv")] == ["ok", "ok"]
