@@ -111,23 +111,23 @@ def main():
         print(f"# {label}: {kind} table, {mesh.force.table.n_positions} positions", flush=True)
 
     print(f"\n{CALLS} calls x {REPEATS} repeats (median), Python {sys.version.split()[0]}")
-    print(f"{'call':52s} {'us/call':>8s} {'net us':>8s} {'x empty':>8s}")
+    print(f"{'call':62s} {'us/call':>8s} {'net us':>8s} {'x empty':>8s}")
 
     base3 = _timed(_loop3, _empty3, evaluate_args(cases[0][1], rng))
-    print(f"{'empty function (3 floats)':52s} {base3:8.3f} {0.0:8.3f} {1.0:8.2f}")
+    print(f"{'empty function (3 floats)':62s} {base3:8.3f} {0.0:8.3f} {1.0:8.2f}")
     for label, mesh in cases:
         kind = "linear" if mesh.force.table.linear else "gapped"
         us = _timed(_loop3, mesh.force.evaluate, evaluate_args(mesh, rng))
-        print(f"{'HelicalMeshForce.evaluate, ' + label + ' (' + kind + ')':52s} {us:8.3f} {us - base3:8.3f} "
+        print(f"{'HelicalMeshForce.evaluate, ' + label + ' (' + kind + ')':62s} {us:8.3f} {us - base3:8.3f} "
               f"{us / base3:8.2f}")
 
     base2 = _timed(_loop2, _empty2, closure_args(default, cases[0][1], rng)[0])
-    print(f"{'empty function (2 lists)':52s} {base2:8.3f} {0.0:8.3f} {1.0:8.2f}")
+    print(f"{'empty function (2 lists)':62s} {base2:8.3f} {0.0:8.3f} {1.0:8.2f}")
     for label, mesh, plant in ((cases[0][0], cases[0][1], default), (cases[1][0], cases[1][1], default),
                                (cases[2][0], cases[2][1], archard)):
         args, _ = closure_args(plant, mesh, rng)
         us = _timed(_loop2, mesh_generalized_forces(mesh), args)
-        print(f"{'mesh_generalized_forces closure, ' + label:52s} {us:8.3f} {us - base2:8.3f} {us / base2:8.2f}")
+        print(f"{'mesh_generalized_forces closure, ' + label:62s} {us:8.3f} {us - base2:8.3f} {us / base2:8.2f}")
 
     # The user function Exudyn calls (numpy arrays in, converted to lists inside).
     model = build_two_stage_gearbox(default, 1e-4)
@@ -138,8 +138,8 @@ def main():
         args = (arrays * (CALLS // STATES + 1))[:CALLS]
         base5 = _timed(_loop5, _empty5, args)
         us = _timed(_loop5, ufs[0], args)
-        print(f"{'empty function (mbs, t, i, 2 arrays)':52s} {base5:8.3f} {0.0:8.3f} {1.0:8.2f}")
-        print(f"{'Exudyn user function (arrays in), stage 1 seed':52s} {us:8.3f} {us - base5:8.3f} "
+        print(f"{'empty function (mbs, t, i, 2 arrays)':62s} {base5:8.3f} {0.0:8.3f} {1.0:8.2f}")
+        print(f"{'Exudyn user function (arrays in), stage 1 seed':62s} {us:8.3f} {us - base5:8.3f} "
               f"{us / base5:8.2f}")
         steps_per_s = 1.0 / 2.5e-5
         print(f"\nper simulated second at h = 2.5e-5 s, RK44 + end-of-step accelerations (5 calls/step), "

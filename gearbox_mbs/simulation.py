@@ -27,6 +27,7 @@ VIBRATION_SENSORS = [f"gear{i}_acc_y_m_s2" for i in range(1, 5)]
 OTHER_SENSORS = ["stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_force_n",
                  "driver_speed_rad_s", "load_speed_rad_s", "driver_torque_nm", "load_torque_nm"]
 SPECTRUM_SENSORS = {1: "gear2_acc_y_m_s2", 2: "gear3_acc_y_m_s2"}
+UNIT_SUFFIXES = (("_m_s2", "m/s^2"), ("_rad_s", "rad/s"), ("_nm", "N m"), ("_n", "N"), ("_m", "m"))
 # States are stored at this multiple of the output rate and decimated through an anti-alias
 # filter: content of the stiff modes above the stored Nyquist folds to above the output band.
 OVERSAMPLING = 4
@@ -316,7 +317,7 @@ def summarize(plant, t, signals, v, power, fs):
     return {
         "status": "ok",
         "sensors": VIBRATION_SENSORS + OTHER_SENSORS,
-        "sensor_units": {s: s.rsplit("_", 1)[-1] if not s.endswith("_m_s2") else "m/s^2"
+        "sensor_units": {s: next(u for suffix, u in UNIT_SUFFIXES if s.endswith(suffix))
                          for s in VIBRATION_SENSORS + OTHER_SENSORS},
         "simulated_time_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0,
         "sample_rate_hz": fs,

@@ -99,10 +99,6 @@ def test_summary_has_the_contracted_keys(summary):
                 assert f"{n}fm{stage}+fr{k}" in labels and f"{n}fm{stage}-fr{k}" in labels
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "bug: gearbox_mbs/simulation.py summarize(), the 'sensor_units' line, takes the unit as the "
-    "text after the last '_' of the name: driver_speed_rad_s -> 's' (expected rad/s), "
-    "driver_torque_nm -> 'nm' (N m), stage1_normal_force_n -> 'n' (N)"))
 def test_summary_sensor_units_are_right(summary):
     units = summary["sensor_units"]
     assert units["driver_speed_rad_s"] in ("rad/s", "rad s^-1")
