@@ -108,7 +108,7 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     ti.explicit.computeEndOfStepAccelerations = True
     ss.solution.file.write = False
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs) - 0.01 * h
-    ss.displayComputationTime = False
+    ss.show.computationTime = False
 
     watch = _Watch(model, end, progress)
     model.mbs.SetPreStepUserFunction(watch)

@@ -69,7 +69,7 @@ def solve_rk44(model, step_s, end_s):
     ti.explicit.computeEndOfStepAccelerations = True
     ss.solution.file.write = False
     ss.solution.sensors.writePeriod = 0.99 * step_s
-    ss.displayComputationTime = False
+    ss.show.computationTime = False
     model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
     t, q, v, _ = stored_states(model)
     return t, q, v
