@@ -25,6 +25,11 @@ from .mesh_setup import StageMesh, stage_mesh
 
 N_DOF = 18
 DRIVER, LOAD = 16, 17
+# The sensors both models write (SI units in the names), vibration sensors first.
+VIBRATION_SENSORS = tuple(f"gear{i}_acc_y_m_s2" for i in range(1, 5))
+SENSOR_NAMES = VIBRATION_SENSORS + (
+    "stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_force_n",
+    "driver_speed_rad_s", "load_speed_rad_s", "driver_torque_nm", "load_torque_nm")
 
 
 def dof(gear: int, axis: str) -> int:

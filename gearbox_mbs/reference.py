@@ -40,15 +40,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof
+from .plant import DRIVER, LOAD, N_DOF, SENSOR_NAMES, GearboxPlant, dof
 
 __all__ = ["ReferenceModel", "ReferenceResult", "EnergyBalance", "SIGNAL_NAMES"]
 
-SIGNAL_NAMES = (
-    "gear1_acc_y_m_s2", "gear2_acc_y_m_s2", "gear3_acc_y_m_s2", "gear4_acc_y_m_s2",
-    "stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_force_n",
-    "driver_speed_rad_s", "load_speed_rad_s", "driver_torque_nm", "load_torque_nm",
-)
+SIGNAL_NAMES = SENSOR_NAMES  # the contract shared with the Exudyn model (plant.py)
 
 # Names of the work accumulators (J) of `energy_balance`, in state order.
 WORK_NAMES = ("driver_in_j", "load_out_j", "friction_loss_j", "mesh_damping_loss_j",

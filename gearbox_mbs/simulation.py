@@ -20,12 +20,10 @@ from . import analysis  # noqa: E402
 from .config import GearboxConfig  # noqa: E402
 from .errors import ConfigError, SimulationFailed  # noqa: E402
 from .exudyn_model import build_two_stage_gearbox, stored_states  # noqa: E402
-from .plant import DRIVER, LOAD, GearboxPlant, dof, gearbox_plant, transmission_error  # noqa: E402
+from .plant import (DRIVER, LOAD, SENSOR_NAMES, VIBRATION_SENSORS, GearboxPlant, dof, gearbox_plant,  # noqa: E402
+                    transmission_error)
 
 RK4_STABILITY = 2.0 * math.sqrt(2.0)  # h * omega limit of classical RK4 on an undamped oscillator
-VIBRATION_SENSORS = [f"gear{i}_acc_y_m_s2" for i in range(1, 5)]
-OTHER_SENSORS = ["stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_force_n",
-                 "driver_speed_rad_s", "load_speed_rad_s", "driver_torque_nm", "load_torque_nm"]
 SPECTRUM_SENSORS = {1: "gear2_acc_y_m_s2", 2: "gear3_acc_y_m_s2"}
 UNIT_SUFFIXES = (("_m_s2", "m/s^2"), ("_rad_s", "rad/s"), ("_nm", "N m"), ("_n", "N"), ("_m", "m"))
 # States are stored at this multiple of the output rate and decimated through an anti-alias
@@ -316,9 +314,9 @@ def summarize(plant, t, signals, v, power, fs):
     t_d, t_l = float(np.mean(signals["driver_torque_nm"])), float(np.mean(signals["load_torque_nm"]))
     return {
         "status": "ok",
-        "sensors": VIBRATION_SENSORS + OTHER_SENSORS,
+        "sensors": list(SENSOR_NAMES),
         "sensor_units": {s: next(u for suffix, u in UNIT_SUFFIXES if s.endswith(suffix))
-                         for s in VIBRATION_SENSORS + OTHER_SENSORS},
+                         for s in SENSOR_NAMES},
         "simulated_time_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0,
         "sample_rate_hz": fs,
         "speeds_rpm": {"input": w_in * 30 / math.pi, "intermediate": w_mid * 30 / math.pi,
