@@ -9,7 +9,7 @@ from .run_files import write_run_directory
 
 
 def run_overrides(args):
-    """Config overrides from the command-line flags shared by simulate and sweep."""
+    """Config overrides (dotted keys) from the flags of `simulate`; bad values raise ConfigError."""
     over = {}
     if getattr(args, "wear_model", None) is not None:
         over["wear.model"] = args.wear_model
@@ -17,18 +17,14 @@ def run_overrides(args):
         if not 0.0 <= args.severity <= 1.0:
             raise ConfigError(f"--severity {args.severity:g}: allowed values in [0, 1]")
         over["wear.severity"] = args.severity
-    if getattr(args, "duration", None) is not None:
-        if not args.duration > 0:
-            raise ConfigError(f"--duration {args.duration:g}: allowed values > 0 s")
-        over["solver.duration_s"] = args.duration
-    if getattr(args, "sample_rate", None) is not None:
-        if not args.sample_rate > 0:
-            raise ConfigError(f"--sample-rate {args.sample_rate:g}: allowed values > 0 Hz")
-        over["solver.sample_rate_hz"] = args.sample_rate
-    if getattr(args, "time_step", None) is not None:
-        if not args.time_step > 0:
-            raise ConfigError(f"--time-step {args.time_step:g}: allowed values > 0 s")
-        over["solver.time_step_s"] = args.time_step
+    for flag, key, unit in (("duration", "solver.duration_s", "s"), ("sample_rate", "solver.sample_rate_hz", "Hz"),
+                            ("time_step", "solver.time_step_s", "s")):
+        value = getattr(args, flag, None)
+        if value is None:
+            continue
+        if not value > 0:
+            raise ConfigError(f"--{flag.replace('_', '-')} {value:g}: allowed values > 0 {unit}")
+        over[key] = value
     return over
 
 
