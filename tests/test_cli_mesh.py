@@ -1,14 +1,10 @@
 """`gearbox-mbs mesh` end to end, as a user runs it (python -m gearbox_mbs, a fresh process)."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+from cli_runner import REPO, assert_one_line_error, run_cli
 CONTRACT_KEYS = ("contact_ratio", "overlap_ratio", "base_pitch_m", "path_of_contact_m")
 ISO_KEYS = ("c_prime_th", "c_prime", "c_gamma_alpha", "c_gamma_beta")
 TVMS_KEYS = ("mean", "min", "max")
@@ -16,21 +12,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def run_mesh(*args, cwd=REPO):
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-    env.setdefault("MPLBACKEND", "Agg")
-    return subprocess.run([sys.executable, "-m", "gearbox_mbs", "mesh", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)
-
-
-def assert_one_line_error(proc, *fragments):
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    assert proc.stdout == ""
+    return run_cli("mesh", *args, cwd=cwd, timeout=120)
 
 
 @pytest.mark.parametrize("stage", [1, 2])

@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+from cli_runner import REPO, assert_one_line_error, run_cli
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DURATION = 0.1
 VIBRATION = [f"gear{i}_acc_y_m_s2" for i in range(1, 5)]
@@ -22,11 +18,7 @@ OTHER = ["stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_f
 
 
 def run_simulate(*args, cwd=REPO):
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-    env.setdefault("MPLBACKEND", "Agg")
-    return subprocess.run([sys.executable, "-m", "gearbox_mbs", "simulate", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300)
+    return run_cli("simulate", *args, cwd=cwd)
 
 
 @pytest.fixture(scope="module")
@@ -136,13 +128,7 @@ def test_written_config_reproduces_the_run(run_dir, summary):
 ], ids=["negative-severity", "zero-duration", "unknown-preset", "unstable-step"])
 def test_bad_input_one_line_exit_2_nothing_written(tmp_path, args, fragment):
     out = tmp_path / "runs" / "bad"
-    proc = run_simulate(*args, "--out", out)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert fragment in lines[0]
-    assert proc.stdout == ""
+    assert_one_line_error(run_simulate(*args, "--out", out), fragment)
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []  # not even the parent or a temp sibling
 

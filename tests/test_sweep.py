@@ -10,6 +10,8 @@ import pytest
 from gearbox_mbs.sweep import feature_columns, parse_param, run_sweep, sweep_cases
 from gearbox_mbs.errors import ConfigError
 
+from cli_runner import assert_one_line_error, run_cli
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -85,10 +87,7 @@ def test_bad_sweep_input_is_refused_before_anything_runs(tmp_path):
 
 
 def test_sweep_cli_bad_input_one_line_exit_2(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "gearbox_mbs", "sweep", "--severities", "0,-1", "--out",
-                        str(tmp_path / "z")], cwd=ROOT, capture_output=True, text=True)
-    assert p.returncode == 2
-    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    assert_one_line_error(run_cli("sweep", "--severities", "0,-1", "--out", tmp_path / "z"), "--severities")
     assert not (tmp_path / "z").exists()
 
 
