@@ -25,7 +25,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from gearbox_mbs.simulation import simulate  # noqa: E402,F401  (sets sys.exudynFast before exudyn)
 from gearbox_mbs.config import load_config  # noqa: E402
 from gearbox_mbs.exudyn_model import build_two_stage_gearbox  # noqa: E402
 from gearbox_mbs.mesh_connector import mesh_generalized_forces  # noqa: E402

@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gearbox_mbs import simulation  # noqa: E402  (sets sys.exudynFast before exudyn is imported)
+from gearbox_mbs import simulation  # noqa: E402
 import gearbox_mbs.exudyn_model as exudyn_model  # noqa: E402
 import gearbox_mbs.mesh_connector as mesh_connector  # noqa: E402
 from gearbox_mbs.config import load_config  # noqa: E402

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import exudyn as exu
+from .exudyn_import import exu  # first: it selects the fast build
 import numpy as np
 from exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D, NodePointGround, NodeRigidBody2D,
                                   ObjectConnectorCoordinateSpringDamper, ObjectMass1D, ObjectRigidBody2D,
@@ -169,19 +169,15 @@ def build_two_stage_gearbox(plant: GearboxPlant, output_period_s: float) -> Exud
 def stored_states(model: ExudynGearbox):
     """(t (n,), q (n, 18), v (n, 18), a (n, 18)) from the state sensors, in plant coordinates."""
     mbs, s = model.mbs, model.sensors
+    t = mbs.GetSensorStoredData(s["driver_q"])[:, 0]
     out = {}
     for var in ("q", "v", "a"):
-        cols = np.zeros((0,))
-        data = None
+        data = np.zeros((len(t), N_DOF))
         for i, gear in enumerate(model.plant.gears):
             p = mbs.GetSensorStoredData(s[f"{gear.name}_planar_{var}"])
-            z = mbs.GetSensorStoredData(s[f"{gear.name}_axial_{var}"])
-            if data is None:
-                data = np.zeros((p.shape[0], N_DOF))
-                cols = p[:, 0]
             data[:, dof(i, "x")], data[:, dof(i, "y")], data[:, dof(i, "t")] = p[:, 1], p[:, 2], p[:, 3]
-            data[:, dof(i, "z")] = z[:, 1]
+            data[:, dof(i, "z")] = mbs.GetSensorStoredData(s[f"{gear.name}_axial_{var}"])[:, 1]
         data[:, DRIVER] = mbs.GetSensorStoredData(s[f"driver_{var}"])[:, 1]
         data[:, LOAD] = mbs.GetSensorStoredData(s[f"load_{var}"])[:, 1]
         out[var] = data
-    return cols, out["q"], out["v"], out["a"]
+    return t, out["q"], out["v"], out["a"]

@@ -7,7 +7,7 @@ nothing of how stiffness, wear or friction are computed.
 """
 from __future__ import annotations
 
-import exudyn as exu
+from .exudyn_import import exu  # first: it selects the fast build
 import numpy as np
 from exudyn.itemInterface import ObjectGenericODE2
 

@@ -2,8 +2,6 @@
 power and energy bookkeeping, spectral peaks."""
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import sys
 import time
@@ -12,11 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-sys.exudynFast = True  # the build without range checks: 5-20 % faster (EXUDYN_NOTES.md)
-with contextlib.redirect_stdout(io.StringIO()):  # its import announces the fast build on stdout
-    import exudyn as exu  # noqa: E402
 
 from . import analysis  # noqa: E402
+from .exudyn_import import exu  # noqa: E402
 from .config import GearboxConfig  # noqa: E402
 from .errors import ConfigError, SimulationFailed  # noqa: E402
 from .exudyn_model import build_two_stage_gearbox, stored_states  # noqa: E402

@@ -19,9 +19,8 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-# simulation first: it sets sys.exudynFast before exudyn is imported
 from gearbox_mbs.simulation import natural_frequencies_hz, simulate
-import exudyn as exu
+from gearbox_mbs.exudyn_import import exu
 
 import gearbox_mbs.mesh_connector as mesh_connector
 from gearbox_mbs import analysis
