@@ -5,7 +5,6 @@ receives finished HelicalMeshForce objects.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,7 +52,6 @@ def stage_wear_map(config: GearboxConfig, stage: StageConfig, stiffness: SliceSt
         return seed_wear_map(teeth, prof, slices, g.path_of_contact_m, sev, wear.max_wear_angle_rad), teeth
     # Quasi-static load per unit contact length: each slice carries k(u) TE with the mean TE
     # that transmits the torque, so q(u) follows the potential-energy stiffness along the profile.
-    cos_bb = math.cos(g.base_helix_angle_rad)
     force_t = operating.driver_torque_nm / g.gear1.base_radius_m
     s = np.linspace(0.0, g.base_pitch_m, 64, endpoint=False)
     te = force_t / mesh_stiffness(s, g, stiffness, stage.slices).mean()

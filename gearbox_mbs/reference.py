@@ -386,14 +386,12 @@ class ReferenceModel:
             k4 = fun(t + dt, z + dt * k3)
             return z + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
-        t = 0.0
         if t_start_out > 0:
             n0 = int(math.ceil(t_start_out / h - 1e-9))
             h0 = t_start_out / n0
             for i in range(n0):
                 z = step(i * h0, z, h0)
             nfev += 4 * n0
-        t = t_start_out
         out = np.empty((n_out, len(z)))
         n_steps = int(round((t_end - t_start_out) / h))
         k = 0

@@ -19,7 +19,6 @@ import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-import numpy as np
 
 from .config import load_config, set_dotted
 from .errors import ConfigError
