@@ -12,7 +12,7 @@ Run on one core (the figure the issue asks for):
 2. The same with the two mesh user functions returning zero forces
    (gearbox_mbs.mesh_connector.mesh_generalized_forces monkeypatched before building): Exudyn
    still calls them 5 times a step, so this is Exudyn + the Python call overhead.
-3. The same with no mesh connector at all (gearbox_mbs.exudyn_model.add_mesh_connector
+3. The same with no mesh connector at all (gearbox_mbs.exudyn_model.add_mesh_connectors
    monkeypatched to add nothing): Exudyn alone.
 Variants 2 and 3 use the time step of run 1 and a speed-proportional load: with the meshes
 gone the constant 95 N m load would drive the output shaft backwards into the runaway-speed
@@ -44,7 +44,7 @@ def _zero_forces(mesh):
     return forces
 
 
-def _no_connector(mbs, mesh, *nodes):
+def _no_connector(mbs, meshes, *nodes):
     return None, None
 
 
@@ -88,12 +88,12 @@ def main():
     finally:
         mesh_connector.mesh_generalized_forces = original
 
-    original_add = exudyn_model.add_mesh_connector
-    exudyn_model.add_mesh_connector = _no_connector
+    original_add = exudyn_model.add_mesh_connectors
+    exudyn_model.add_mesh_connectors = _no_connector
     try:
         wall_none, _, _ = run("3. no mesh connectors", light, args.duration, h, energy=False)
     finally:
-        exudyn_model.add_mesh_connector = original_add
+        exudyn_model.add_mesh_connectors = original_add
 
     print("summary")
     print(f"  full / zero-force mesh wall time  {wall_full / wall_zero:6.2f}  (the mesh physics in Python)")

@@ -55,8 +55,9 @@ def build_parser():
     p.add_argument("--severity", type=float, default=None, help="wear severity, 0..1 (default 0.05)")
     p.add_argument("--duration", type=float, default=0.5, help="simulated time after settling (s)")
     p.add_argument("--tolerance", type=float, default=0.01, help="allowed relative RMS deviation (default 0.01)")
-    p.add_argument("--reference-method", choices=("rk4", "DOP853"), default="rk4",
-                   help="rk4: the reference's own RK4 at the Exudyn step (checks the assembly); DOP853: solve_ivp")
+    p.add_argument("--reference-method", choices=("DOP853", "rk4"), default="DOP853",
+                   help="DOP853: scipy solve_ivp at rtol 1e-8 (independent integrator, default); "
+                        "rk4: the reference's own RK4 at the Exudyn step (checks the assembly alone, fast)")
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("sweep", help="sweep wear severity (or any config key) and extract features")

@@ -17,7 +17,7 @@ from exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D, 
 
 from exudyn.advancedUtilities import CreateSymbolicUserFunction
 
-from .mesh_connector import add_mesh_connector
+from .mesh_connector import add_mesh_connectors
 from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof
 
 
@@ -59,11 +59,11 @@ def add_gear_bodies(mbs, plant: GearboxPlant):
             name=f"{gear.name}_planar", referenceCoordinates=[0.0, 0.0, 0.0],
             initialCoordinates=[q0[dof(i, "x")], q0[dof(i, "y")], q0[dof(i, "t")]],
             initialVelocities=[v0[dof(i, "x")], v0[dof(i, "y")], v0[dof(i, "t")]]))
-        mbs.AddObject(ObjectRigidBody2D(name=f"{gear.name}_body", nodeNumber=n2d, physicsMass=gear.mass_kg,
-                                        physicsInertia=gear.inertia_kg_m2))
+        mbs.AddObject(ObjectRigidBody2D(name=f"{gear.name}_body", nodeNumber=n2d, mass=gear.mass_kg,
+                                        inertia=gear.inertia_kg_m2))
         nz = mbs.AddNode(Node1D(name=f"{gear.name}_axial", referenceCoordinates=[0.0],
                                 initialCoordinates=[q0[dof(i, "z")]], initialVelocities=[v0[dof(i, "z")]]))
-        mbs.AddObject(ObjectMass1D(name=f"{gear.name}_axial_mass", nodeNumber=nz, physicsMass=gear.mass_kg))
+        mbs.AddObject(ObjectMass1D(name=f"{gear.name}_axial_mass", nodeNumber=nz, mass=gear.mass_kg))
         planar.append(n2d)
         axial.append(nz)
     return planar, axial
@@ -137,10 +137,9 @@ def build_two_stage_gearbox(plant: GearboxPlant, output_period_s: float) -> Exud
     add_bearings(mbs, plant, ground_marker, planar, axial)
     driver_node, load_node = add_rotors_and_shafts(mbs, plant, planar)
     keep = add_driver_and_load(mbs, plant, ground_marker, driver_node, load_node)
-    for mesh in plant.meshes:
-        _, uf = add_mesh_connector(mbs, mesh, planar[mesh.driver], axial[mesh.driver], planar[mesh.driven],
-                                   axial[mesh.driven])
-        keep.append(uf)
+    if plant.meshes:
+        _, user_function = add_mesh_connectors(mbs, plant.meshes, planar, axial)
+        keep.append(user_function)
 
     sensors = {}
     for i, gear in enumerate(plant.gears):
@@ -170,6 +169,11 @@ def stored_states(model: ExudynGearbox):
     """(t (n,), q (n, 18), v (n, 18), a (n, 18)) from the state sensors, in plant coordinates."""
     mbs, s = model.mbs, model.sensors
     t = mbs.GetSensorStoredData(s["driver_q"])[:, 0]
+    if len(t) > 2:
+        dt = np.diff(t)
+        if np.ptp(dt) > 1e-6 * np.median(dt):
+            raise RuntimeError("stored states are not on a uniform time grid: the sensor write period "
+                               "must be a whole number of time steps")
     out = {}
     for var in ("q", "v", "a"):
         data = np.zeros((len(t), N_DOF))

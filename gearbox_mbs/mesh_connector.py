@@ -1,7 +1,7 @@
-"""The boundary between the mesh physics and Exudyn: a helical mesh as a GenericODE2 connector.
+"""The boundary between the mesh physics and Exudyn: helical meshes as a GenericODE2 connector.
 
-The connector spans the two gears' planar nodes (x, y, theta) and their axial nodes (z), so
-its user function sees every coordinate the transmission error depends on. It only projects
+The connector spans the gears' planar nodes (x, y, theta) and their axial nodes (z), so its
+user function sees every coordinate the transmission errors depend on. It only projects
 coordinates onto the line of action, calls HelicalMeshForce and maps the forces back; it knows
 nothing of how stiffness, wear or friction are computed.
 """
@@ -38,9 +38,30 @@ def mesh_generalized_forces(mesh: Mesh):
     return forces
 
 
-def add_mesh_connector(mbs, mesh: Mesh, planar_node_1, axial_node_1, planar_node_2, axial_node_2):
-    """Add one mesh as an ObjectGenericODE2; returns (object number, user function to keep alive)."""
-    forces = mesh_generalized_forces(mesh)
+def add_mesh_connectors(mbs, meshes, planar_nodes, axial_nodes):
+    """Add the meshes as one ObjectGenericODE2 over their gears' planar and axial nodes.
+
+    Each mesh keeps its own force closure; they share one Exudyn object only so that Exudyn
+    makes one Python call per evaluation instead of one per mesh (the call itself costs about
+    as much as a mesh's physics). Needs meshes on distinct gears, as in a two-stage gearbox.
+    Returns (object number, user function to keep alive).
+    """
+    gears = [g for m in meshes for g in (m.driver, m.driven)]
+    if len(set(gears)) != len(gears):
+        raise ValueError("add_mesh_connectors: each gear may be in one mesh only")
+    nodes = [n for g in gears for n in (planar_nodes[g], axial_nodes[g])]
+    closures = [mesh_generalized_forces(m) for m in meshes]
+    if len(closures) == 2:
+        first, second = closures
+
+        def forces(q, v):
+            return first(q[:8], v[:8]) + second(q[8:], v[8:])
+    else:
+        def forces(q, v):
+            out = []
+            for k, f in enumerate(closures):
+                out += f(q[8 * k:8 * k + 8], v[8 * k:8 * k + 8])
+            return out
 
     def user_function(mbs, t, item_number, q, q_t):
         # Exudyn passes numpy arrays while solving and lists while building Jacobians; plain
@@ -49,9 +70,8 @@ def add_mesh_connector(mbs, mesh: Mesh, planar_node_1, axial_node_1, planar_node
             q, q_t = q.tolist(), q_t.tolist()
         return forces(q, q_t)
 
+    n = 8 * len(meshes)
     obj = mbs.AddObject(ObjectGenericODE2(
-        name=f"mesh_{mesh.name}",
-        nodeNumbers=[planar_node_1, axial_node_1, planar_node_2, axial_node_2],
-        massMatrix=exu.MatrixContainer(np.zeros((8, 8))),
+        name="gear_meshes", nodeNumbers=nodes, massMatrix=exu.MatrixContainer(np.zeros((n, n))),
         forceUserFunction=user_function))
     return obj, user_function

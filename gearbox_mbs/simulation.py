@@ -62,13 +62,19 @@ def stability_limit_s(plant: GearboxPlant, frequencies_hz) -> float:
     return RK4_STABILITY / omega
 
 
-def choose_time_step(limit_s, sample_rate_hz, requested_s=None, safety=0.5):
-    """A step that divides the output period exactly (so samples lie on a uniform grid) and is
-    at most `safety` x the stability limit, or at most the requested step."""
+def choose_time_step(limit_s, sample_rate_hz, requested_s=None, safety=0.85, accuracy_h_omega=0.6):
+    """A step (s) that divides the storage period exactly (so samples lie on a uniform grid).
+
+    Default: at most `safety` x the stability limit `limit_s` and at most
+    `accuracy_h_omega` / omega_max, omega_max the stiffest mode (rad/s). Stability alone is not
+    enough: at h omega = 2.2 the gear accelerations were 34 % (RMS) off a converged solution,
+    at 0.74 within 0.5 % (bench/bench_step_accuracy.py).
+    A requested step is only refused when it is unstable."""
     if requested_s is not None and requested_s > limit_s:
         raise ConfigError(f"solver.time_step_s / --time-step = {requested_s:.3g} s is above the RK4 stability limit "
                           f"of the stiffest mode: allowed <= {limit_s:.3g} s")
-    target = requested_s if requested_s is not None else safety * limit_s
+    omega_max = RK4_STABILITY / limit_s
+    target = requested_s if requested_s is not None else min(safety * limit_s, accuracy_h_omega / omega_max)
     per_sample = max(1, math.ceil(1.0 / (OVERSAMPLING * sample_rate_hz * target) - 1e-9))
     return 1.0 / (OVERSAMPLING * sample_rate_hz * per_sample)
 
@@ -92,8 +98,8 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     model = build_two_stage_gearbox(plant, 1.0 / fs)
     freqs = natural_frequencies_hz(model)
     limit = stability_limit_s(plant, freqs)
-    h = choose_time_step(limit, fs, requested, so.step_safety_factor)
-    end = so.settle_time_s + duration + EDGE_SAMPLES / fs
+    h = choose_time_step(limit, fs, requested, so.step_safety_factor, so.accuracy_h_omega)
+    end = max(so.settle_time_s, EDGE_SAMPLES / fs) + duration + EDGE_SAMPLES / fs
     n_steps = int(round(end / h))
 
     ss = exu.SimulationSettings()
@@ -101,7 +107,9 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     ti.numberOfSteps, ti.endTime, ti.verboseMode = n_steps, n_steps * h, 0
     ti.explicit.computeEndOfStepAccelerations = True
     ss.solution.file.write = False
-    ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs) - 0.01 * h
+    # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
+    ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
+    ti.automaticStepSize = False
     ss.show.computationTime = False
 
     watch = _Watch(model, end, progress)
@@ -118,7 +126,9 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     t, q, v, a = stored_states(model)
     if watch.failure is None and not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         watch.failure = "the solution became NaN or infinite"
-    window = (so.settle_time_s - 0.25 / fs, so.settle_time_s + duration + 0.25 / fs)
+    # The output starts EDGE_SAMPLES in at the earliest, past the decimation filter's start edge.
+    start = max(so.settle_time_s, EDGE_SAMPLES / fs)
+    window = (start - 0.25 / fs, start + duration + 0.25 / fs)
     if watch.failure is None:
         result = _result(plant, t, q, v, a, fs, window, wall, limit, freqs)
     else:

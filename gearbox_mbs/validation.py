@@ -29,8 +29,8 @@ def relative_rms_deviation(x, reference):
     return diff / ref if ref > 0 else (0.0 if diff == 0 else math.inf)
 
 
-def compare(config, *, severity=DEFAULT_SEVERITY, duration_s=0.5, tolerance=0.01, reference_method="rk4",
-            exudyn_plant=None, rtol=1e-9):
+def compare(config, *, severity=DEFAULT_SEVERITY, duration_s=0.5, tolerance=0.01, reference_method="DOP853",
+            exudyn_plant=None, rtol=1e-8):
     """Run both models on one case and return the comparison dict (see README, validate).
 
     `exudyn_plant` replaces the plant of the Exudyn side only (to show that a mis-wired model

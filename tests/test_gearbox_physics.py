@@ -401,3 +401,21 @@ def test_load_and_driver_indices_are_rotors():
     w = r.plant.speeds_rad_s
     assert np.mean(r.v[:, DRIVER]) == pytest.approx(w[DRIVER], rel=1e-3)
     assert np.mean(r.v[:, LOAD]) == pytest.approx(w[LOAD], rel=1e-3)
+
+
+def test_no_settling_still_gives_clean_first_samples():
+    # With settle_time_s = 0 the output starts EDGE_SAMPLES in, past the anti-alias filter's
+    # start edge: the first speeds are the operating point, not filter ringing (0.1 % bound:
+    # the loaded start state is within that of steady running).
+    r = simulate(load_config(overrides={"solver.settle_time_s": 0.0}), duration_s=0.02)
+    w0 = r.plant.speeds_rad_s[16]
+    assert r.t[0] > 0.0
+    assert np.all(np.abs(r.signals["driver_speed_rad_s"][:8] / w0 - 1) < 1e-3)
+
+
+def test_a_requested_small_step_keeps_a_uniform_output_grid():
+    # Several steps per stored sample: the samples must still lie on the uniform output grid.
+    r = simulate(load_config(), duration_s=0.01, time_step_s=2.5e-6)
+    dt = np.diff(r.t)
+    assert r.summary["time_step_s"] == pytest.approx(2.5e-6)
+    assert np.ptp(dt) < 1e-9 and dt.mean() == pytest.approx(1e-4, rel=1e-9)

@@ -11,12 +11,21 @@ TOLERANCE = 0.01  # the issue's 1 % relative RMS deviation per sensor
 
 
 @pytest.mark.parametrize("severity", [0.0, 0.05])
-def test_exudyn_and_reference_agree_on_the_default_preset(severity):
-    # Same RK4 at the same step: any deviation is a difference in how the 18 DoF are assembled.
-    out = compare(load_config(), severity=severity, duration_s=0.05, reference_method="rk4")
+def test_exudyn_agrees_with_the_tight_tolerance_reference(severity):
+    # DOP853 at rtol 1e-8 is a different integrator on hand-assembled equations: the deviation
+    # is Exudyn's RK44 error at its default step plus any assembly difference. 0.02 s after
+    # settling keeps the test short (the reference needs about 0.5 s wall per ms here).
+    out = compare(load_config(), severity=severity, duration_s=0.02, reference_method="DOP853")
     assert out["max_relative_deviation"] < TOLERANCE, out["per_sensor"]
     assert out["passed"]
-    assert out["exudyn_wall_s"] > 0 and out["reference_wall_s"] > 0
+    assert out["exudyn_wall_s"] > 0 and out["reference_wall_s"] > out["exudyn_wall_s"]
+
+
+def test_same_algorithm_same_step_agrees_to_rounding():
+    # The reference's own RK4 at Exudyn's step: only the summation order differs, so any
+    # deviation above 1e-6 is a wiring difference between the two models.
+    out = compare(load_config(), severity=0.05, duration_s=0.05, reference_method="rk4")
+    assert out["max_relative_deviation"] < 1e-6, out["per_sensor"]
 
 
 def test_a_miswired_bearing_in_the_exudyn_model_is_detected():
@@ -27,11 +36,3 @@ def test_a_miswired_bearing_in_the_exudyn_model_is_detected():
     out = compare(config, severity=0.05, duration_s=0.05, reference_method="rk4", exudyn_plant=plant)
     assert out["max_relative_deviation"] > TOLERANCE
     assert not out["passed"]
-
-
-def test_tight_tolerance_reference_agrees_on_transmission_error_and_forces():
-    # DOP853 with rtol 1e-9 is an independent integrator: the slow signals agree within 1 %.
-    out = compare(load_config(), severity=0.05, duration_s=0.01, reference_method="DOP853")
-    for name in ("stage1_te_m", "stage2_te_m", "stage1_normal_force_n", "stage2_normal_force_n",
-                 "driver_speed_rad_s", "load_speed_rad_s", "driver_torque_nm"):
-        assert out["per_sensor"][name] < TOLERANCE, (name, out["per_sensor"][name])
