@@ -2,6 +2,8 @@
 power and energy bookkeeping, spectral peaks."""
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import sys
 import time
@@ -116,7 +118,8 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     model.mbs.SetPreStepUserFunction(watch)
     t0 = time.perf_counter()
     try:
-        model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+        with contextlib.redirect_stdout(io.StringIO()):  # Exudyn's failure banner; we say it in one line
+            model.mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
     except Exception as e:  # Exudyn reports solver trouble as exceptions of its own
         first = next((line.strip() for line in str(e).splitlines() if line.strip()), type(e).__name__)
         watch.failure = watch.failure or f"the solver stopped ({first[:160]}); the solution had diverged"
@@ -137,7 +140,8 @@ def simulate(config: GearboxConfig, *, severity=None, duration_s=None, sample_ra
     if watch.failure is not None:
         result.failed, result.error = True, watch.failure
         result.summary.update(status="failed", error=watch.failure)
-        raise SimulationFailed(f"{watch.failure} (at t = {watch.last_time:.4f} s of {end:.4f} s)", partial=result)
+        reached = float(result.t[-1]) if len(result.t) else watch.last_time
+        raise SimulationFailed(f"{watch.failure} (near t = {reached:.4f} s of {end:.4f} s)", partial=result)
     return result
 
 
