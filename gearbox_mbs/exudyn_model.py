@@ -170,8 +170,10 @@ def stored_states(model: ExudynGearbox):
     mbs, s = model.mbs, model.sensors
     t = mbs.GetSensorStoredData(s["driver_q"])[:, 0]
     if len(t) > 2:
+        # Exudyn's time is a running sum of steps, so spacings carry ~1e-6 rounding; a sample
+        # one step early or late changes its spacing by a whole step (>= 1e-4 of it here).
         dt = np.diff(t)
-        if np.ptp(dt) > 1e-6 * np.median(dt):
+        if np.max(np.abs(dt / np.median(dt) - 1.0)) > 1e-4:
             raise RuntimeError("stored states are not on a uniform time grid: the sensor write period "
                                "must be a whole number of time steps")
     out = {}
