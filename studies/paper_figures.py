@@ -9,6 +9,7 @@ fig11_sidebands_vs_severity.png, fig4_5_6_mesh_over_revolution.png and REPORT.md
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -93,29 +94,38 @@ def fig_lines(rows, keys, title, path):
     plt.close(fig)
 
 
-def fig_revolution(path, severities=(0.0, 0.05, 0.1, 0.2)):
-    """Mesh stiffness, static contact force per tooth pair region and friction torque over one
-    revolution of the worn pinion, from the mesh tables (paper Figs. 4-6)."""
+def fig_revolution(path, rows, sweep_dir, severities=(0.0, 0.05, 0.1, 0.2)):
+    """Mesh stiffness and friction torque over one revolution of the worn pinion from the mesh
+    tables, and the dynamic contact force over one revolution from the sweep runs (paper Figs. 4-6)."""
     from gearbox_mbs.plant import gearbox_plant
 
     config = load_config()
     fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True)
+    teeth = config.stage(1).driven.teeth if config.wear.worn_gear == "driven" else config.stage(1).driver.teeth
     for sev in severities:
         plant = gearbox_plant(config, severity=sev)
         table = plant.meshes[0].stage_mesh.table
-        teeth = table.worn_teeth or plant.meshes[0].stage_mesh.stage.driven.teeth
-        pos = table.roll_positions_m / table.geometry.base_pitch_m
-        axes[0].plot(pos, table.loaded_stiffness_n_m / 1e6, lw=0.8, label=f"severity {sev:g}")
-        axes[1].plot(pos, 1e6 * table.static_te_m, lw=0.8)
-        axes[2].plot(pos, table.friction_torque_1_nm, lw=0.8)
-    axes[0].set_ylabel("mesh stiffness (N/um)")
-    axes[1].set_ylabel("static TE under load (um)")
+        repeat = teeth if table.worn_teeth is None else 1  # an unworn table spans one mesh period
+        pos = np.arange(table.n_positions * repeat) * table.position_step_m / table.geometry.base_pitch_m
+        axes[0].plot(pos, np.tile(table.loaded_stiffness_n_m, repeat) / 1e6, lw=0.8, label=f"severity {sev:g}")
+        axes[2].plot(pos, np.tile(table.friction_torque_1_nm, repeat), lw=0.8, label=f"severity {sev:g}")
+    for r in rows[::2]:
+        data = np.load(Path(sweep_dir) / r["case"] / "result.npz")
+        t, force = data["t"], data["stage1_normal_force_n"]
+        summary = json.loads((Path(sweep_dir) / r["case"] / "summary.json").read_text())
+        f_pinion = summary["shaft_frequency_hz"]["intermediate"]
+        one = t - t[0] <= 1.0 / f_pinion
+        axes[1].plot((t[one] - t[0]) * f_pinion * teeth, force[one], lw=0.7,
+                     label=f"severity {float(r['severity']):g}")
+    axes[0].set_ylabel("mesh stiffness at load (N/um)")
+    axes[1].set_ylabel("dynamic normal force (N)")
     axes[2].set_ylabel("friction torque on gear 1 (N m)")
-    axes[2].set_xlabel(f"roll position (mesh periods; {teeth} periods = one pinion revolution)")
-    axes[0].legend(fontsize=8, ncol=4)
-    axes[0].set_title("Stage 1 over one revolution of the worn 13-tooth pinion (paper Figs. 4-6)")
+    axes[2].set_xlabel(f"mesh periods ({teeth} = one revolution of the worn pinion)")
     for ax in axes:
+        ax.legend(fontsize=8, ncol=4, loc="lower right")
         ax.grid(alpha=0.3)
+    axes[0].set_title("Stage 1 over one revolution of the worn pinion (paper Figs. 4-6): tables (top, bottom), "
+                      "simulation (middle)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -173,16 +183,19 @@ def report(rows, out):
                 sb[key] = (t, rel)
     sb_cons = np.nanmean([v[0]["spearman"] for v in sb.values() if v[0]["spearman"] is not None])
     h_cons = np.nanmean([harm[k]["spearman"] for k in ("1fm1", "2fm1", "3fm1") if harm[k]["spearman"] is not None])
-    ranked = sorted(((v[1], k) for k, v in sb.items() if v[1] is not None), reverse=True)
+    # Healthy sidebands at the worn pinion's rate are near zero, which makes relative slopes
+    # huge and fragile: rank by the absolute growth (m/s^2 per unit severity), as the paper's
+    # Figs. 11-12 compare amplitudes, and show the relative slope beside it.
+    ranked = sorted(((v[0]["slope"], k) for k, v in sb.items() if v[0]["slope"] is not None), reverse=True)
     best = ranked[0][1] if ranked else None
     lines += ["## 4. Sidebands nfm1 +/- fr grow with severity, more consistently than the harmonics; "
               "the upper sideband of 2fm1 is the most sensitive", ""]
     for key, (t, rel) in sb.items():
-        lines.append(f"- {key}: Spearman {_fmt(t['spearman'])}, relative slope {_fmt(rel)} per unit severity, "
-                     f"monotonic {t['monotonic_increasing']}")
+        lines.append(f"- {key}: Spearman {_fmt(t['spearman'])}, slope {_fmt(t['slope'])} m/s^2 per unit severity "
+                     f"(relative to its healthy amplitude {_fmt(rel)}), monotonic {t['monotonic_increasing']}")
     lines += [f"- mean rank correlation with severity: sidebands {_fmt(float(sb_cons))}, "
               f"harmonics {_fmt(float(h_cons))}",
-              f"- most sensitive sideband (largest slope relative to its healthy amplitude): {best}",
+              f"- most sensitive sideband (largest growth in m/s^2 per unit severity): {best}",
               f"- growth **{'borne out' if sb_cons > 0.5 else 'not borne out'}**; more consistent than harmonics: "
               f"**{'yes' if sb_cons > h_cons else 'no'}**; 2fm1 upper sideband most sensitive: "
               f"**{'yes' if best and best.startswith('2fm1+') else 'no'}**.", "",
@@ -223,7 +236,7 @@ def main(argv=None):
     fig_lines(rows, [f"amp_{n}fm1{sg}fr{k}" for n in (1, 2, 3) for sg in "+-" for k in (1, 2)],
               "Sidebands of the fm1 harmonics at the input (fr1) and pinion (fr2) rates (paper Figs. 11-12)",
               out / "fig11_sidebands_vs_severity.png")
-    fig_revolution(out / "fig4_5_6_mesh_over_revolution.png")
+    fig_revolution(out / "fig4_5_6_mesh_over_revolution.png", rows, sweep_dir)
     report(rows, out)
     print(f"{out}/REPORT.md and figures written")
     return 0

@@ -101,3 +101,17 @@ def test_mpi_executor_under_mpiexec(tmp_path):
                         str(tmp_path / "m")], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     assert [r["status"] for r in _rows(tmp_path / "m" / "sweep.csv")] == ["ok", "ok"]
+
+
+def test_paper_figures_and_report_from_a_sweep(three_case_sweep, tmp_path):
+    from studies.paper_figures import main
+
+    out, _ = three_case_sweep
+    assert main(["--sweep", str(out), "--out", str(tmp_path / "pf")]) == 0
+    report = (tmp_path / "pf" / "REPORT.md").read_text()
+    for heading in ("## 1. Input power", "## 2. Spectral peaks", "## 3. 2nd and 3rd harmonics", "## 4. Sidebands"):
+        assert heading in report
+    assert report.count("borne out") >= 4  # every claim gets a verdict, either way
+    for name in ("fig8_driver_vs_severity", "fig9_spectra_vs_severity", "fig10_harmonics_vs_severity",
+                 "fig11_sidebands_vs_severity", "fig4_5_6_mesh_over_revolution"):
+        assert (tmp_path / "pf" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
