@@ -92,10 +92,12 @@ def test_sweep_cli_bad_input_one_line_exit_2(tmp_path):
 
 
 def test_mpi_executor_under_mpiexec(tmp_path):
-    pytest.importorskip("mpi4py", reason="mpi4py is the optional extra `mpi`; not installed here")
-    mpiexec = shutil.which("mpiexec")
+    pytest.importorskip("mpi4py", reason="mpi4py (extras `test` and `mpi`) is not installed here")
+    # The mpich wheel puts mpiexec beside the interpreter of its environment.
+    beside = Path(sys.executable).with_name("mpiexec")
+    mpiexec = str(beside) if beside.exists() else shutil.which("mpiexec")
     if mpiexec is None:
-        pytest.skip("no mpiexec on PATH")
+        pytest.skip("no mpiexec beside the interpreter or on PATH")
     p = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "mpi4py.futures", "-m", "gearbox_mbs", "sweep",
                         "--severities", "0,0.1", "--duration", "0.1", "--executor", "mpi", "--quiet", "--out",
                         str(tmp_path / "m")], cwd=ROOT, capture_output=True, text=True, timeout=600)
