@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import json
 import math
 import os
 import sys
@@ -20,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 
-from .config import load_config, set_dotted
+from .config import load_config
 from .errors import ConfigError
 
 DEFAULT_SEVERITIES = (0.0, 0.04, 0.08, 0.12, 0.16, 0.2)
@@ -178,13 +177,8 @@ def run_sweep(*, config=None, preset=None, severities=None, params=(), wear_mode
     if not common["solver.duration_s"] > 0:
         raise ConfigError(f"--duration {common['solver.duration_s']:g}: allowed values > 0 s")
     cases = sweep_cases(severities, params)
-    data = dict(base.source)
     for over in cases:  # every case's config is checked before the sweep starts
-        trial = json.loads(json.dumps(data))
-        for k, v in {**common, **over}.items():
-            set_dotted(trial, k, v)
-        from .config import parse_config
-        parse_config(trial)
+        load_config(config, preset, {**common, **over})
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     specs = []
