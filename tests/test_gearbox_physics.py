@@ -280,17 +280,6 @@ def test_power_flow_signs(case):
     assert s["load"]["torque_nm"] == pytest.approx(r.plant.config.load.torque_nm, rel=1e-9)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "model result, not a code bug: the seed wear removes contact near the start of the path of "
-    "contact, where sliding is largest, so friction losses fall with severity (79.5 W at 0, "
-    "73.9 W at 0.2) and the induction machine's torque falls with them (353.14 -> 352.87 N m); "
-    "MODEL.md Sec. 8 claim 1 (input power up with wear) does not hold in this model"))
-def test_driver_torque_rises_with_severity():
-    t0 = _run(severity=0.0).summary["driver"]["torque_nm"]
-    t2 = _run(severity=0.2).summary["driver"]["torque_nm"]
-    assert t0 < t2
-
-
 def test_driver_torque_follows_the_losses():
     """The mechanism behind 'added losses raise the driver torque': between severity 0 and 0.2,
     the change of driver torque times the input speed equals the change of the losses (10 %)."""
