@@ -39,7 +39,10 @@ def run(h):
 truth = run(2.5e-6)
 print(f"omega_max = {omega_max:.4g} rad/s ({omega_max / 2 / math.pi:.0f} Hz)")
 print("h (s)      h*omega  " + "  ".join(f"{n[:5]:>8s}" for n in names))
-for h in (2.5e-5, 1.25e-5, 8.333333e-6, 6.25e-6):
+# Steps that divide the storage period exactly (a rounded literal such as 8.333333e-6 would be
+# rounded down to the next divisor by the solver).
+storage = 1.0 / (OVERSAMPLING * fs)
+for h in (storage, storage / 2, storage / 3, storage / 4):
     r = run(h)
     print(f"{h:.3e}  {h * omega_max:6.2f}   " + "  ".join(f"{relative_rms_deviation(r[n], truth[n]):8.1e}"
                                                         for n in names))

@@ -392,7 +392,7 @@ def parse_config(data: dict) -> GearboxConfig:
             sample_rate_hz=so.number("sample_rate_hz", 10000.0, low=100.0, high=1e7),
             points_per_mesh_period=so.number("points_per_mesh_period", 64, low=8, high=4096, integer=True),
             step_safety_factor=so.number("step_safety_factor", 0.85, low=0.05, high=1.0),
-            accuracy_h_omega=so.number("accuracy_h_omega", 0.6, low=0.05, high=2.8),
+            accuracy_h_omega=so.number("accuracy_h_omega", 0.8, low=0.05, high=2.8),
         )
         so.finish()
     root.finish()

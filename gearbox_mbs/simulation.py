@@ -64,13 +64,13 @@ def stability_limit_s(plant: GearboxPlant, frequencies_hz) -> float:
     return RK4_STABILITY / omega
 
 
-def choose_time_step(limit_s, sample_rate_hz, requested_s=None, safety=0.85, accuracy_h_omega=0.6):
+def choose_time_step(limit_s, sample_rate_hz, requested_s=None, safety=0.85, accuracy_h_omega=0.8):
     """A step (s) that divides the storage period exactly (so samples lie on a uniform grid).
 
     Default: at most `safety` x the stability limit `limit_s` and at most
     `accuracy_h_omega` / omega_max, omega_max the stiffest mode (rad/s). Stability alone is not
-    enough: at h omega = 2.2 the gear accelerations were 34 % (RMS) off a converged solution,
-    at 0.74 within 0.5 % (bench/bench_step_accuracy.py).
+    enough: at h omega = 2.2 the gear accelerations are 31 % (RMS) off a converged solution,
+    at 0.76 within 0.35 % (bench/bench_step_accuracy.py).
     A requested step is only refused when it is unstable."""
     if requested_s is not None and requested_s > limit_s:
         raise ConfigError(f"solver.time_step_s / --time-step = {requested_s:.3g} s is above the RK4 stability limit "

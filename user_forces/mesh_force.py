@@ -15,14 +15,33 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
+import numpy as np
+from scipy.interpolate import CubicSpline
+
 from .mesh_tables import MeshTable
+
+
+def periodic_cubic_coefficients(values):
+    """Per-interval coefficients (c0, c1, c2, c3) of the periodic C2 cubic spline through
+    `values` (n,) sampled at unit spacing: on [i, i+1), v(i + a) = c0 + a (c1 + a (c2 + a c3)).
+
+    Why not linear interpolation: its slope jumps at every table point, which drops RK4 to
+    first order (the gear accelerations converge as h, not h^4); the spline passes through the
+    same samples and leaves only the contact events the table itself resolves. Returns (n, 4).
+    """
+    y = np.asarray(values, dtype=float)
+    n = len(y)
+    spline = CubicSpline(np.arange(n + 1), np.append(y, y[0]), bc_type="periodic")
+    return spline.c[::-1].T.copy()
 
 
 class HelicalMeshForce:
     """Normal, damping and friction forces of one helical mesh, read from a MeshTable.
 
     `damping_ns_m` is the mesh damping coefficient c (N s/m) on the TE rate, active while the
-    teeth touch; the total normal force is never negative (no adhesion).
+    teeth touch; the total normal force is never negative (no adhesion). Between table
+    positions a table without gaps is read through a periodic C2 cubic spline
+    (`periodic_cubic_coefficients`), a gapped one linearly.
     """
 
     def __init__(self, table: MeshTable, damping_ns_m: float):
@@ -32,10 +51,8 @@ class HelicalMeshForce:
         self._n = table.n_positions
         self._rows = table.rows
         if table.linear:
-            k, f, t1, t2 = table.coefficients
-            n = self._n
-            self._lin = [(k[i], k[(i + 1) % n] - k[i], f[i], f[(i + 1) % n] - f[i],
-                          t1[i], t1[(i + 1) % n] - t1[i], t2[i], t2[(i + 1) % n] - t2[i]) for i in range(n)]
+            cubic = np.hstack([periodic_cubic_coefficients(c) for c in table.coefficients])
+            self._cubic = [tuple(row) for row in cubic.tolist()]
         self.evaluate = self._evaluate_linear if table.linear else self._evaluate_gapped
 
     def _evaluate_linear(self, roll_position_m, te_m, te_rate_m_s):
@@ -48,12 +65,13 @@ class HelicalMeshForce:
         f = roll_position_m * self._inv_step
         fl = math.floor(f)
         a = f - fl
-        k, dk, fr, dfr, t1, dt1, t2, dt2 = self._lin[int(fl) % self._n]
-        elastic = te_m * (k + a * dk)
+        k0, k1, k2, k3, f0, f1, f2, f3, p0, p1, p2, p3, q0, q1, q2, q3 = self._cubic[int(fl) % self._n]
+        elastic = te_m * (k0 + a * (k1 + a * (k2 + a * k3)))
         damp = self.damping_ns_m * te_rate_m_s
         if elastic + damp < 0.0:
             damp = -elastic
-        return (elastic + damp, damp, te_m * (fr + a * dfr), te_m * (t1 + a * dt1), -te_m * (t2 + a * dt2))
+        return (elastic + damp, damp, te_m * (f0 + a * (f1 + a * (f2 + a * f3))),
+                te_m * (p0 + a * (p1 + a * (p2 + a * p3))), -te_m * (q0 + a * (q1 + a * (q2 + a * q3))))
 
     def _evaluate_gapped(self, roll_position_m, te_m, te_rate_m_s):
         """As `_evaluate_linear`, for tables whose slices have wear gaps."""
