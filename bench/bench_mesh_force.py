@@ -132,17 +132,19 @@ def main():
     model = build_two_stage_gearbox(default, 1e-4)
     ufs = [f for f in model.keep_alive if getattr(f, "__name__", "") == "user_function"]
     if ufs:
-        _, states = closure_args(default, cases[0][1], rng)
-        arrays = [(model.mbs, 0.0, 0, np.array(q), np.array(v)) for q, v in states]
+        # One call covers both meshes: 16 coordinates, stage 1's gears then stage 2's.
+        _, first = closure_args(default, cases[0][1], rng)
+        _, second = closure_args(default, cases[1][1], rng)
+        arrays = [(model.mbs, 0.0, 0, np.array(q1 + q2), np.array(v1 + v2)) for (q1, v1), (q2, v2) in zip(first, second)]
         args = (arrays * (CALLS // STATES + 1))[:CALLS]
         base5 = _timed(_loop5, _empty5, args)
         us = _timed(_loop5, ufs[0], args)
         print(f"{'empty function (mbs, t, i, 2 arrays)':62s} {base5:8.3f} {0.0:8.3f} {1.0:8.2f}")
-        print(f"{'Exudyn user function (arrays in), stage 1 seed':62s} {us:8.3f} {us - base5:8.3f} "
+        print(f"{'Exudyn user function (arrays in), both meshes':62s} {us:8.3f} {us - base5:8.3f} "
               f"{us / base5:8.2f}")
-        steps_per_s = 1.0 / 2.5e-5
-        print(f"\nper simulated second at h = 2.5e-5 s, RK44 + end-of-step accelerations (5 calls/step), "
-              f"2 meshes: {10 * steps_per_s * us * 1e-6:.2f} s of user-function time")
+        h = 2.5e-5 / 3  # the default step
+        print(f"\nper simulated second at h = {h:.3g} s, RK44 + end-of-step accelerations (5 calls/step): "
+              f"{5 / h * us * 1e-6:.2f} s of user-function time")
     else:
         print("(the Exudyn-facing mesh user functions were not found in model.keep_alive)")
 

@@ -16,23 +16,30 @@ import math
 from bisect import bisect_right
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .mesh_tables import MeshTable
 
 
-def periodic_cubic_coefficients(values):
-    """Per-interval coefficients (c0, c1, c2, c3) of the periodic C2 cubic spline through
-    `values` (n,) sampled at unit spacing: on [i, i+1), v(i + a) = c0 + a (c1 + a (c2 + a c3)).
+def catmull_rom_weights(a):
+    """Weights (4,) of table points i-1, i, i+1, i+2 for the position i + a, 0 <= a < 1.
 
     Why not linear interpolation: its slope jumps at every table point, which drops RK4 to
-    first order (the gear accelerations converge as h, not h^4); the spline passes through the
-    same samples and leaves only the contact events the table itself resolves. Returns (n, 4).
+    first order (the gear accelerations converge as h, not h^4). This local cubic passes
+    through the samples with a continuous slope, from the same four points for any table.
     """
-    y = np.asarray(values, dtype=float)
-    n = len(y)
-    spline = CubicSpline(np.arange(n + 1), np.append(y, y[0]), bc_type="periodic")
-    return spline.c[::-1].T.copy()
+    a2 = a * a
+    a3 = a2 * a
+    return (-0.5 * a3 + a2 - 0.5 * a, 1.5 * a3 - 2.5 * a2 + 1.0, -1.5 * a3 + 2.0 * a2 + 0.5 * a, 0.5 * a3 - 0.5 * a2)
+
+
+def catmull_rom_coefficients(values):
+    """Per-interval coefficients (n, 4) of the periodic Catmull-Rom cubic through `values` (n,)
+    at unit spacing: on [i, i+1), v(i + a) = c0 + a (c1 + a (c2 + a c3)); the polynomial form of
+    `catmull_rom_weights`."""
+    p1 = np.asarray(values, dtype=float)
+    p0, p2, p3 = np.roll(p1, 1), np.roll(p1, -1), np.roll(p1, -2)
+    return np.column_stack((p1, 0.5 * (p2 - p0), p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3,
+                            0.5 * (p3 - p0) + 1.5 * (p1 - p2)))
 
 
 class HelicalMeshForce:
@@ -40,8 +47,7 @@ class HelicalMeshForce:
 
     `damping_ns_m` is the mesh damping coefficient c (N s/m) on the TE rate, active while the
     teeth touch; the total normal force is never negative (no adhesion). Between table
-    positions a table without gaps is read through a periodic C2 cubic spline
-    (`periodic_cubic_coefficients`), a gapped one linearly.
+    positions every table is read through a Catmull-Rom cubic (`catmull_rom_weights`).
     """
 
     def __init__(self, table: MeshTable, damping_ns_m: float):
@@ -51,7 +57,7 @@ class HelicalMeshForce:
         self._n = table.n_positions
         self._rows = table.rows
         if table.linear:
-            cubic = np.hstack([periodic_cubic_coefficients(c) for c in table.coefficients])
+            cubic = np.hstack([catmull_rom_coefficients(c) for c in table.coefficients])
             self._cubic = [tuple(row) for row in cubic.tolist()]
         self.evaluate = self._evaluate_linear if table.linear else self._evaluate_gapped
 
@@ -74,23 +80,24 @@ class HelicalMeshForce:
                 te_m * (p0 + a * (p1 + a * (p2 + a * p3))), -te_m * (q0 + a * (q1 + a * (q2 + a * q3))))
 
     def _evaluate_gapped(self, roll_position_m, te_m, te_rate_m_s):
-        """As `_evaluate_linear`, for tables whose slices have wear gaps."""
+        """As `_evaluate_linear`, for tables whose slices have wear gaps: each of the four
+        neighbouring rows gives its exact piecewise-linear force at this TE, then they are blended."""
         f = roll_position_m * self._inv_step
         fl = math.floor(f)
-        a = f - fl
-        i0 = int(fl) % self._n
-        i1 = i0 + 1 if i0 + 1 < self._n else 0
-        g0, k0, kg0, f0, fg0, p0, pg0, q0, qg0 = self._rows[i0]
-        g1, k1, kg1, f1, fg1, p1, pg1, q1, qg1 = self._rows[i1]
-        j0 = bisect_right(g0, te_m)
-        j1 = bisect_right(g1, te_m)
-        if j0 == 0 and j1 == 0:
+        rows, n = self._rows, self._n
+        i = int(fl) - 1
+        elastic = fric = tq1 = tq2 = 0.0
+        for w in catmull_rom_weights(f - fl):
+            g, k, kg, fr, fg, p, pg, q, qg = rows[i % n]
+            i += 1
+            j = bisect_right(g, te_m)
+            if j:
+                elastic += w * (te_m * k[j] - kg[j])
+                fric += w * (te_m * fr[j] - fg[j])
+                tq1 += w * (te_m * p[j] - pg[j])
+                tq2 += w * (te_m * q[j] - qg[j])
+        if elastic <= 0.0:
             return 0.0, 0.0, 0.0, 0.0, 0.0
-        b = 1.0 - a
-        elastic = b * (te_m * k0[j0] - kg0[j0]) + a * (te_m * k1[j1] - kg1[j1])
-        fric = b * (te_m * f0[j0] - fg0[j0]) + a * (te_m * f1[j1] - fg1[j1])
-        tq1 = b * (te_m * p0[j0] - pg0[j0]) + a * (te_m * p1[j1] - pg1[j1])
-        tq2 = b * (te_m * q0[j0] - qg0[j0]) + a * (te_m * q1[j1] - qg1[j1])
         damp = self.damping_ns_m * te_rate_m_s
         if elastic + damp < 0.0:
             damp = -elastic
