@@ -24,6 +24,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from unittest.mock import patch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -81,19 +82,10 @@ def main():
     wall_full, rtf_full, h = run("1. default preset, seed wear 0.05, EHL (Xu) friction", cfg, args.duration)
 
     light = load_config(overrides={**OVERRIDES, "load.model": "proportional"})
-    original = mesh_connector.mesh_generalized_forces
-    mesh_connector.mesh_generalized_forces = _zero_forces
-    try:
+    with patch.object(mesh_connector, "mesh_generalized_forces", _zero_forces):
         wall_zero, _, _ = run("2. mesh user functions return zero forces", light, args.duration, h, energy=False)
-    finally:
-        mesh_connector.mesh_generalized_forces = original
-
-    original_add = exudyn_model.add_mesh_connectors
-    exudyn_model.add_mesh_connectors = _no_connector
-    try:
+    with patch.object(exudyn_model, "add_mesh_connectors", _no_connector):
         wall_none, _, _ = run("3. no mesh connectors", light, args.duration, h, energy=False)
-    finally:
-        exudyn_model.add_mesh_connectors = original_add
 
     print("summary")
     print(f"  full / zero-force mesh wall time  {wall_full / wall_zero:6.2f}  (the mesh physics in Python)")

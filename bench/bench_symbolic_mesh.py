@@ -14,8 +14,17 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from unittest.mock import patch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gearbox_mbs.exudyn_import import exu  # noqa: E402  (first: it selects the fast build)
+import numpy as np  # noqa: E402
+from exudyn.itemInterface import ObjectGenericODE2  # noqa: E402
+
+import gearbox_mbs.exudyn_model as exudyn_model  # noqa: E402
+from gearbox_mbs.config import load_config  # noqa: E402
+from gearbox_mbs.plant import gearbox_plant  # noqa: E402
 
 PROBE = """
 import exudyn as exu
@@ -51,11 +60,10 @@ def symbolic_mesh_like(mbs, n=7):
             "returnType": "StdVector"}
 
 
-def step_cost(n_objects, steps=40000, h=8.333333333333333e-6):
-    import numpy as np
-    from exudyn.itemInterface import ObjectGenericODE2
-
-    model = exudyn_model.build_two_stage_gearbox(plant, 1e-4)
+def step_cost(plant, n_objects, steps=40000, h=8.333333333333333e-6):
+    """Microseconds per RK4 step of `plant` built without meshes, plus n_objects symbolic ones."""
+    with patch.object(exudyn_model, "add_mesh_connectors", lambda *args: (None, None)):
+        model = exudyn_model.build_two_stage_gearbox(plant, 1e-4)
     mbs, keep = model.mbs, []
     for j in range(n_objects):
         a, b = (0, 1) if j % 2 == 0 else (2, 3)
@@ -83,17 +91,11 @@ if __name__ == "__main__":
         ok, last = vector_survives(n)
         print(f"   n = {n:2d}: {'works' if ok else 'process aborted: ' + last}")
 
-    from gearbox_mbs.exudyn_import import exu
-    import gearbox_mbs.exudyn_model as exudyn_model
-    from gearbox_mbs.config import load_config
-    from gearbox_mbs.plant import gearbox_plant
-
     # Without meshes a constant 95 N m load would run the output backwards: a viscous one costs
     # Exudyn the same.
     plant = gearbox_plant(load_config(overrides={"load.model": "proportional"}))
-    exudyn_model.add_mesh_connectors = lambda *args: (None, None)
-    base = step_cost(0)
-    two = step_cost(2)
+    base = step_cost(plant, 0)
+    two = step_cost(plant, 2)
     print("2. symbolic 7-coordinate GenericODE2 (mesh-like expression, no table lookup), RK44 at 8.33e-6 s")
     print(f"   gearbox without meshes          {base:6.2f} us/step")
     print(f"   + 2 symbolic objects            {two:6.2f} us/step  "
