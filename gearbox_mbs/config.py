@@ -296,6 +296,38 @@ class SolverConfig:
     accuracy_h_omega: float
 
 
+OPERATING_MODES = ("constant", "speed_ramp", "torque_ramp", "wind")
+# The rotor-torque map of the wind mode: aerodynamic torque ~ U^2 at a fixed pitch, so a small
+# gust u' raises it by 2 u'/U (docs/model.md, "Operating envelope").
+WIND_TORQUE_GAIN = 2.0
+
+
+@dataclass(frozen=True)
+class OperatingConfig:
+    """How the input is driven over the record (docs/model.md, "Operating envelope").
+
+    `mode`: "constant" (the induction machine at [driver]'s synchronous speed), "speed_ramp"
+    (the machine on a frequency converter whose synchronous speed ramps from start to end),
+    "torque_ramp" (a prescribed input torque ramping from start to end, the machine removed),
+    "wind" (a prescribed wind-rotor torque from `wind_csv` or a Kaimal turbulence series).
+    Ramps run over `ramp_time_s` from the end of settling. SI units."""
+
+    mode: str = "constant"
+    start_speed_rad_s: float | None = None
+    end_speed_rad_s: float | None = None
+    ramp_time_s: float = 1.0
+    start_torque_nm: float | None = None
+    end_torque_nm: float | None = None
+    wind_csv: str | None = None
+    mean_wind_speed_m_s: float = 10.0
+    turbulence_intensity: float = 0.16
+    length_scale_m: float = 340.2
+    mean_torque_nm: float | None = None
+    torque_gain: float = WIND_TORQUE_GAIN
+    wind_seed: int = 1
+    wind_cutoff_hz: float = 10.0
+
+
 @dataclass(frozen=True)
 class GearboxConfig:
     material: Material
@@ -307,6 +339,7 @@ class GearboxConfig:
     lubricant: LubricantConfig | None = None
     wear: WearConfig | None = None
     solver: SolverConfig | None = None
+    operating: OperatingConfig = field(default_factory=OperatingConfig)
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -546,6 +579,7 @@ def parse_config(data: dict) -> GearboxConfig:
         )
         so.finish()
         check_record_length(solver.duration_s, solver.settle_time_s, solver.sample_rate_hz)
+        operating = _operating(root.table("operating"), driver, load)
     root.finish()
     return GearboxConfig(
         material,
@@ -557,8 +591,59 @@ def parse_config(data: dict) -> GearboxConfig:
         lubricant,
         wear,
         solver,
+        operating if has_dynamics else OperatingConfig(),
         source=copy.deepcopy(data),
     )
+
+
+def _operating(t: _Table, driver: DriverConfig, load: LoadConfig) -> OperatingConfig:
+    """[operating]: every key read whatever the mode (so none is refused as unknown), then
+    what the mode needs."""
+    rpm = math.pi / 30
+    torque = {"low": -10 * TORQUE_NM[1], "high": 10 * TORQUE_NM[1]}
+    mode = t.choice("mode", "constant", OPERATING_MODES)
+    start = t.optional("start_speed_rpm", low=1.0, high=1e5)
+    end = t.optional("end_speed_rpm", low=1.0, high=1e5)
+    csv = t.data.get("wind_csv")
+    t.used.add("wind_csv")
+    if csv is not None and (not isinstance(csv, str) or not csv.strip()):
+        raise ConfigError(f"operating.wind_csv = {_show(csv)}: allowed a path to a CSV file (time_s,torque_nm)")
+    op = OperatingConfig(
+        mode=mode,
+        start_speed_rad_s=(start if start is not None else driver.synchronous_speed_rad_s / rpm) * rpm,
+        end_speed_rad_s=(end if end is not None else driver.synchronous_speed_rad_s / rpm) * rpm,
+        ramp_time_s=t.number("ramp_time_s", 1.0, low=0.0, low_open=True, high=MAX_DURATION_S),
+        start_torque_nm=t.optional("start_torque_nm", **torque),
+        end_torque_nm=t.optional("end_torque_nm", **torque),
+        wind_csv=csv,
+        mean_wind_speed_m_s=t.number("mean_wind_speed_m_s", 10.0, low=0.5, high=70.0),
+        turbulence_intensity=t.number("turbulence_intensity", 0.16, low=0.0, high=1.0),
+        length_scale_m=t.number("length_scale_m", 340.2, low=1.0, high=1e4),
+        mean_torque_nm=t.optional("mean_torque_nm", low=0.0, low_open=True, high=torque["high"]),
+        torque_gain=t.number("torque_gain", WIND_TORQUE_GAIN, low=0.0, high=10.0),
+        wind_seed=t.number("seed", 1, low=0, high=2**32 - 1, integer=True),
+        wind_cutoff_hz=t.number("wind_cutoff_hz", 10.0, low=0.01, high=1000.0),
+    )
+    t.finish()
+    if mode in ("torque_ramp", "wind") and load.model != "proportional":
+        raise ConfigError(
+            f"load.model = {load.model!r} with operating.mode = {mode!r}: allowed 'proportional' (a prescribed "
+            "input torque against a constant load torque has no steady speed)"
+        )
+    if mode == "torque_ramp":
+        for key, value in (("start_torque_nm", op.start_torque_nm), ("end_torque_nm", op.end_torque_nm)):
+            if value is None:
+                raise ConfigError(f"operating.{key} is missing: operating.mode = 'torque_ramp' needs it, N m")
+        if op.start_torque_nm <= 0:
+            raise ConfigError(
+                f"operating.start_torque_nm = {op.start_torque_nm:g}: allowed > 0 (the run starts at the "
+                "steady state this torque drives; end_torque_nm may be negative)"
+            )
+    if mode == "wind" and op.wind_csv is None and op.mean_torque_nm is None:
+        raise ConfigError(
+            "operating.mean_torque_nm is missing: operating.mode = 'wind' needs it (N m, > 0) or operating.wind_csv"
+        )
+    return op
 
 
 def check_record_length(duration_s, settle_time_s, sample_rate_hz, duration_name="solver.duration_s"):

@@ -150,6 +150,26 @@ def add_driver_and_load(mbs, plant: GearboxPlant, ground_marker, driver_node, lo
     """Induction-machine torque on the driver rotor (a user-function spring to ground, so it
     stays in the Newton Jacobian) and the generator torque on the load rotor."""
     ws, tb, sb = plant.motor.synchronous_speed_rad_s, plant.motor.breakdown_torque_nm, plant.motor.breakdown_slip
+    if plant.drive is not None:
+        # A time-varying drive stays a Python function: one scalar call of about 1 us per
+        # stage, small beside the meshes (docs/exudyn_notes.md, "Time-varying drives").
+        torque = plant.drive.torque
+
+        def drive_torque(mbs, t, item_number, u, v, k, d, offset):
+            return -torque(t, v)
+
+        spring = _spring(mbs, "driver_input_drive", ground_marker, _coordinate_marker(mbs, driver_node), 0.0, 0.0)
+        mbs.SetObjectParameter(spring, "springForceUserFunction", drive_torque)
+        keep = [drive_torque]
+    else:
+        keep = _add_induction_machine(mbs, ground_marker, driver_node, ws, tb, sb)
+    _add_generator(mbs, plant, ground_marker, load_node)
+    return keep
+
+
+def _add_induction_machine(mbs, ground_marker, driver_node, ws, tb, sb):
+    """The Kloss curve at synchronous speed `ws` (rad/s), breakdown torque `tb` (N m) and slip
+    `sb` as a symbolic spring to ground on the driver rotor. Returns what must stay alive."""
 
     def driver_torque(mbs, t, item_number, u, v, k, d, offset):
         # The Kloss curve written out (not InductionMotor.torque) so Exudyn can record it as a
@@ -160,6 +180,11 @@ def add_driver_and_load(mbs, plant: GearboxPlant, ground_marker, driver_node, lo
     spring = _spring(mbs, "driver_induction_machine", ground_marker, _coordinate_marker(mbs, driver_node), 0.0, 0.0)
     symbolic = CreateSymbolicUserFunction(mbs, driver_torque, "springForceUserFunction", spring)
     mbs.SetObjectParameter(spring, "springForceUserFunction", symbolic)
+    return [symbolic, driver_torque]
+
+
+def _add_generator(mbs, plant, ground_marker, load_node):
+    """The generator torque on the load rotor: a constant load, or a viscous torque to the housing."""
     load_marker = _coordinate_marker(mbs, load_node)
     if plant.load.model == "constant":
         mbs.AddLoad(LoadCoordinate(name="load_generator", markerNumber=load_marker, load=-plant.load.torque_nm))
@@ -173,7 +198,6 @@ def add_driver_and_load(mbs, plant: GearboxPlant, ground_marker, driver_node, lo
             0.0,
             plant.load.torque_nm / plant.load.reference_speed_rad_s,
         )
-    return [symbolic, driver_torque]
 
 
 # Positions and velocities only: the accelerations are computed afterwards from the stored

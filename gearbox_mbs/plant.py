@@ -223,6 +223,9 @@ class GearboxPlant:
     initial_positions: np.ndarray  # (18,) loaded static state at the start
     operating: dict = field(default_factory=dict)
     topology: GearboxTopology = TOPOLOGY
+    # The input drive when it varies in time (gearbox_mbs/input_drive.py): torque(t, speed);
+    # None: the induction machine `motor` at its fixed synchronous speed.
+    drive: object = None
 
     @property
     def mass_vector(self) -> np.ndarray:
@@ -309,10 +312,13 @@ def line_of_action_vectors(working_pressure_angle_rad, line_of_centers_angle_rad
     return tuple(float(v) for v in n), tuple(float(v) for v in et)
 
 
-def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
+def gearbox_plant(config: GearboxConfig, severity=None, input_speed_rad_s=None) -> GearboxPlant:
     """Lumped parameters, mesh forces and the loaded initial state of the two-stage gearbox.
 
-    `severity` overrides config.wear.severity (0..1)."""
+    `severity` overrides config.wear.severity (0..1). `input_speed_rad_s` (rad/s) sets the
+    input speed of the operating point instead of the motor's balance with the load (a
+    prescribed input torque, or a point of the Campbell diagram); the load torque follows from
+    the load model at that speed."""
     if not config.is_gearbox:
         raise ConfigError("[driver]: the config has no gearbox dynamics sections ([driver], [load], ...)")
     if severity is not None and not 0.0 <= severity <= 1.0:
@@ -326,8 +332,12 @@ def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
     load = GeneratorLoad(config.load.model, config.load.torque_nm, config.load.reference_speed_rad_s)
 
     # Lossless operating point: the speed at which the motor torque balances the load.
-    w_in = motor.speed_at_torque(load.torque(config.load.reference_speed_rad_s) / (ratio1 * ratio2))
-    for _ in range(50):
+    w_in = (
+        motor.speed_at_torque(load.torque(config.load.reference_speed_rad_s) / (ratio1 * ratio2))
+        if input_speed_rad_s is None
+        else float(input_speed_rad_s)
+    )
+    for _ in range(0 if input_speed_rad_s is not None else 50):
         t_in = load.torque(w_in / (ratio1 * ratio2)) / (ratio1 * ratio2)
         w_new = motor.speed_at_torque(t_in)
         if abs(w_new - w_in) < 1e-12 * w_in:
@@ -336,6 +346,8 @@ def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
     w_mid, w_out = w_in / ratio1, w_in / (ratio1 * ratio2)
     t_out = load.torque(w_out)
     t_mid = t_out / ratio2
+    if input_speed_rad_s is not None:
+        t_in = t_mid / ratio1
 
     shares = shaft_shares(config)
     gears = []

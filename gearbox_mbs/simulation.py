@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import analysis  # noqa: E402
+from . import analysis, input_drive  # noqa: E402
 from .config import GearboxConfig, check_record_length, require_dynamics  # noqa: E402
 from .errors import ConfigError, SimulationFailed  # noqa: E402
 from .exudyn_import import exu  # noqa: E402
@@ -80,7 +80,8 @@ def linearized_system_matrix(plant: GearboxPlant, damped=True) -> np.ndarray:
     for i, mesh in enumerate(plant.meshes):
         g = ref.te_gradient(i)
         damping += mesh.force.damping_ns_m * np.outer(g, g)
-    damping[DRIVER, DRIVER] += plant.motor.damping_nms_rad(float(plant.speeds_rad_s[DRIVER]))
+    drive = plant.motor if plant.drive is None else plant.drive
+    damping[DRIVER, DRIVER] += drive.damping_nms_rad(float(plant.speeds_rad_s[DRIVER]))
     if plant.load.model == "proportional":
         damping[LOAD, LOAD] += plant.load.torque_nm / plant.load.reference_speed_rad_s
     n = len(ref.mass)
@@ -205,13 +206,14 @@ def simulate(
     if time_step_s is not None and not time_step_s > 0:
         raise ConfigError(f"--time-step = {time_step_s}: allowed values > 0")
     requested = time_step_s if time_step_s is not None else so.time_step_s
-    plant = gearbox_plant(config, severity) if plant is None else plant
+    start = max(so.settle_time_s, EDGE_SAMPLES / fs)
+    plant = operating_plant(config, severity, start, duration + 2 * EDGE_SAMPLES / fs) if plant is None else plant
     model = build_two_stage_gearbox(plant, 1.0 / fs)
     freqs = natural_frequencies_hz(model)
     limit = stability_limit_s(plant)
     omega_max = stiffest_omega_rad_s(plant, freqs)
     h = choose_time_step(limit, fs, requested, so.step_safety_factor, so.accuracy_h_omega, omega_max)
-    end = max(so.settle_time_s, EDGE_SAMPLES / fs) + duration + EDGE_SAMPLES / fs
+    end = start + duration + EDGE_SAMPLES / fs
     check_run_size(h, end, omega_max, requested is not None)
     n_steps = int(round(end / h))
 
@@ -243,7 +245,6 @@ def simulate(
     if watch.failure is None and not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         watch.failure = watch.explain("the solution became NaN or infinite")
     # The output starts EDGE_SAMPLES in at the earliest, past the decimation filter's start edge.
-    start = max(so.settle_time_s, EDGE_SAMPLES / fs)
     window = (start - 0.25 / fs, start + duration + 0.25 / fs)
     if watch.failure is None:
         result = _result(plant, t, q, v, fs, window, wall, limit, freqs)
@@ -256,6 +257,28 @@ def simulate(
         reached = float(result.t[-1]) if len(result.t) else watch.last_time
         raise SimulationFailed(f"{watch.failure} (near t = {reached:.4f} s of {end:.4f} s)", partial=result)
     return result
+
+
+def operating_plant(config: GearboxConfig, severity, start_time_s, covers_s) -> GearboxPlant:
+    """The plant of `config` at the start of its [operating] schedule, with its time-varying
+    drive (`plant.drive`, gearbox_mbs/input_drive.py) starting at `start_time_s` (s) and
+    covering `covers_s` (s) after it; for mode "constant", `gearbox_plant(config, severity)`."""
+    drive = input_drive.build_drive(config, start_time_s, covers_s)
+    if drive is None:
+        return gearbox_plant(config, severity)
+    plant = gearbox_plant(
+        input_drive.drive_start_config(config), severity, input_drive.start_input_speed_rad_s(config, drive)
+    )
+    plant.drive = drive
+    return plant
+
+
+def driver_torque_nm(plant: GearboxPlant, t, speed_rad_s) -> np.ndarray:
+    """Torque (N m) on the driver rotor at times `t` (s) and speeds (rad/s), arrays (n,): the
+    time-varying drive's, else the induction machine's."""
+    if plant.drive is not None:
+        return plant.drive.torques(t, speed_rad_s)
+    return np.array([plant.motor.torque(w) for w in np.asarray(speed_rad_s).tolist()])
 
 
 def coordinate_name(index: int) -> str:
@@ -299,7 +322,8 @@ class _Watch:
         self.last_print = self.start
         plant = model.plant
         w_sync = plant.motor.synchronous_speed_rad_s
-        self.speed_limit = 3.0 * max(w_sync, float(np.max(plant.speeds_rad_s)))
+        ramp = plant.drive.max_speed_rad_s if plant.drive is not None else 0.0
+        self.speed_limit = 3.0 * max(w_sync, ramp, float(np.max(plant.speeds_rad_s)))
         self.index = np.asarray(model.exudyn_index, dtype=int)
         self.speed_plant = [DRIVER, LOAD, dof(1, "t"), dof(3, "t")]
         self.mass = np.asarray(plant.mass_vector, dtype=float)
@@ -496,12 +520,12 @@ def output_accelerations(plant: GearboxPlant, q, v, meshes, driver_torque_nm, lo
     return f / plant.mass_vector
 
 
-def sensor_signals(plant: GearboxPlant, q, v, meshes=None):
-    """The named sensors (see README) from plant coordinate arrays q, v (n, 18); the
-    accelerations from `output_accelerations`."""
+def sensor_signals(plant: GearboxPlant, q, v, meshes=None, t=None):
+    """The named sensors (see README) from plant coordinate arrays q, v (n, 18) at times t
+    (n,) s (needed with a time-varying drive); the accelerations from `output_accelerations`."""
     topo = plant.topology
     meshes = mesh_signals(plant, q, v) if meshes is None else meshes
-    driver_torque = np.array([plant.motor.torque(w) for w in v[:, DRIVER].tolist()])
+    driver_torque = driver_torque_nm(plant, t, v[:, DRIVER])
     load_torque = np.array([plant.load.torque(w) for w in v[:, LOAD].tolist()])
     a = output_accelerations(plant, q, v, meshes, driver_torque, load_torque)
     signals = {name: a[:, dof(i, "y")] for i, name in enumerate(topo.vibration_sensors)}
@@ -523,7 +547,7 @@ def _partial_result(plant, t, q, v, wall, settle_s):
         good &= t >= settle_s
     t, q, v = t[good], q[good], v[good]
     with np.errstate(all="ignore"):
-        signals = sensor_signals(plant, q, v) if len(t) else {}
+        signals = sensor_signals(plant, q, v, t=t) if len(t) else {}
     summary = {
         "status": "failed",
         "sensors": list(signals),
@@ -538,7 +562,7 @@ def _result(plant, t, q, v, fs, window, wall, limit, freqs):
     """Signals at the output rate fs, decimated from states stored OVERSAMPLING times faster over
     the whole run and then cut to `window` (s, s); powers and energies from the stored rate."""
     meshes = mesh_signals(plant, q, v)
-    full = sensor_signals(plant, q, v, meshes)
+    full = sensor_signals(plant, q, v, meshes, t)
     w = (t >= window[0]) & (t <= window[1])
     power = power_balance(
         plant, t[w], q[w], v[w], [m.select(w) for m in meshes], full["driver_torque_nm"][w], full["load_torque_nm"][w]

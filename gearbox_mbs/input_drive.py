@@ -1,0 +1,276 @@
+"""Input drives that vary in time: a frequency-converter speed ramp of the induction machine, a
+prescribed input-torque ramp, and a wind-rotor torque from a CSV series or a Kaimal turbulence
+spectrum (docs/model.md, "Operating envelope"). SI units: s, rad/s, N m, m/s.
+
+Each drive is one object with `torque(t, speed)` (N m on the driver rotor at time t in s and
+rotor speed in rad/s, plain floats: it runs inside the solver's step) and `torques(t, speed)`
+for arrays. Schedule time 0 is the end of settling: before it a drive holds its first value.
+"""
+
+from __future__ import annotations
+
+import bisect
+import csv
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import GearboxConfig, OperatingConfig
+from .drive_models import InductionMotor
+from .errors import ConfigError
+
+# Past this many samples a CSV series is refused: at 1 kHz, the longest run of [solver].
+MAX_CSV_ROWS = 10**7
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """A value held at `start` until `start_time_s` (s), ramped linearly to `end` over
+    `duration_s` (s, > 0), then held at `end`."""
+
+    start: float
+    end: float
+    start_time_s: float
+    duration_s: float
+
+    def value(self, t: float) -> float:
+        """The value at time `t` (s); a plain-float hot path."""
+        x = (t - self.start_time_s) / self.duration_s
+        x = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+        return self.start + (self.end - self.start) * x
+
+    def values(self, t) -> np.ndarray:
+        """The value at times `t` (s, any shape), same shape."""
+        x = np.clip((np.asarray(t, dtype=float) - self.start_time_s) / self.duration_s, 0.0, 1.0)
+        return self.start + (self.end - self.start) * x
+
+
+@dataclass(frozen=True)
+class ConverterDrive:
+    """The induction machine on a frequency converter: the Kloss curve of `motor` with its
+    synchronous speed following `synchronous_speed` (a Ramp in rad/s). Constant V/f keeps the
+    breakdown torque and slip, so the curve shifts along the speed axis as the frequency ramps."""
+
+    motor: InductionMotor
+    synchronous_speed: Ramp
+
+    def torque(self, t: float, speed_rad_s: float) -> float:
+        """Motor torque (N m) at time `t` (s) and rotor speed (rad/s)."""
+        s = 1.0 - speed_rad_s / self.synchronous_speed.value(t)
+        if s == 0.0:
+            return 0.0
+        sb = self.motor.breakdown_slip
+        return 2.0 * self.motor.breakdown_torque_nm / (s / sb + sb / s)
+
+    def torques(self, t, speed_rad_s) -> np.ndarray:
+        """Motor torques (N m) at times `t` (s) and speeds (rad/s), arrays of one shape."""
+        s = 1.0 - np.asarray(speed_rad_s, dtype=float) / self.synchronous_speed.values(t)
+        sb = self.motor.breakdown_slip
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = 2.0 * self.motor.breakdown_torque_nm / (s / sb + sb / s)
+        return np.where(s == 0.0, 0.0, out)
+
+    def damping_nms_rad(self, speed_rad_s: float) -> float:
+        """-dT/domega (N m s/rad) at the start of the ramp and rotor speed (rad/s)."""
+        return self.motor.damping_nms_rad(speed_rad_s)
+
+    @property
+    def max_speed_rad_s(self) -> float:
+        """Highest synchronous speed of the ramp (rad/s)."""
+        return max(self.synchronous_speed.start, self.synchronous_speed.end)
+
+
+@dataclass(frozen=True)
+class TorqueDrive:
+    """A prescribed input torque, piecewise linear through (`times_s`, `torques_nm`), held at
+    its first and last values outside; the speed does not enter (a torque source)."""
+
+    times_s: tuple
+    torques_nm: tuple
+
+    def torque(self, t: float, speed_rad_s: float) -> float:
+        """Input torque (N m) at time `t` (s); a plain-float hot path (bisect, no numpy)."""
+        ts, ys = self.times_s, self.torques_nm
+        if t <= ts[0]:
+            return ys[0]
+        i = bisect.bisect_right(ts, t)
+        if i >= len(ts):
+            return ys[-1]
+        a = (t - ts[i - 1]) / (ts[i] - ts[i - 1])
+        return ys[i - 1] + a * (ys[i] - ys[i - 1])
+
+    def torques(self, t, speed_rad_s) -> np.ndarray:
+        """Input torques (N m) at times `t` (s), shape of `t`."""
+        return np.interp(np.asarray(t, dtype=float), self.times_s, self.torques_nm)
+
+    def damping_nms_rad(self, speed_rad_s: float) -> float:
+        """A torque source adds no damping: 0 N m s/rad."""
+        return 0.0
+
+    @property
+    def max_speed_rad_s(self) -> float:
+        """A torque source sets no speed: 0."""
+        return 0.0
+
+
+def kaimal_spectrum(frequency_hz, mean_wind_speed_m_s, turbulence_intensity, length_scale_m):
+    """One-sided Kaimal spectrum of the longitudinal wind speed, IEC 61400-1 Ed. 3 Annex C:
+    S_u(f) = sigma^2 (4 L / U) / (1 + 6 f L / U)^(5/3), sigma = TI U ((m/s)^2/Hz, shape of
+    `frequency_hz`, Hz). `length_scale_m` is the integral scale L_u (IEC: 8.1 Lambda_1, 340.2 m
+    at hub heights of 60 m and more)."""
+    u, sigma = mean_wind_speed_m_s, turbulence_intensity * mean_wind_speed_m_s
+    f = np.asarray(frequency_hz, dtype=float)
+    return sigma**2 * (4.0 * length_scale_m / u) / (1.0 + 6.0 * f * length_scale_m / u) ** (5.0 / 3.0)
+
+
+def kaimal_wind_speed(duration_s, step_s, mean_wind_speed_m_s, turbulence_intensity, length_scale_m, cutoff_hz, seed):
+    """A seeded wind-speed series with the Kaimal spectrum (`kaimal_spectrum`) up to `cutoff_hz`.
+
+    Returns (t (n,) s from 0, covering `duration_s` at `step_s`; u (n,) m/s, mean U). Harmonics
+    at k df (df = 1 / the series length), amplitudes sqrt(2 S(f_k) df), phases uniform from
+    numpy's default generator seeded with `seed`: the same seed gives the same series. The
+    series is periodic over its length; frequencies below df are absent, as in any record
+    that short."""
+    for name, value in (("duration_s", duration_s), ("step_s", step_s), ("cutoff_hz", cutoff_hz)):
+        if not (value > 0 and math.isfinite(value)):
+            raise ValueError(f"{name} = {value}: allowed > 0")
+    if cutoff_hz > 0.5 / step_s:
+        raise ValueError(f"cutoff_hz = {cutoff_hz}: allowed at most the grid's Nyquist 0.5 / step_s = {0.5 / step_s}")
+    n = 2 ** math.ceil(math.log2(duration_s / step_s + 2))
+    df = 1.0 / (n * step_s)
+    f = np.arange(n // 2 + 1) * df
+    amp = np.where(
+        (f > 0) & (f <= cutoff_hz),
+        np.sqrt(2.0 * kaimal_spectrum(f, mean_wind_speed_m_s, turbulence_intensity, length_scale_m) * df),
+        0.0,
+    )
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, size=f.size)
+    u = mean_wind_speed_m_s + np.fft.irfft(0.5 * n * amp * np.exp(1j * phase), n)
+    return np.arange(n) * step_s, u
+
+
+def rotor_torque(u_m_s, mean_wind_speed_m_s, mean_torque_nm, gain=2.0):
+    """Rotor torque (N m, shape of `u_m_s`) from the wind speed (m/s): the linearised map
+    T = T_mean (1 + gain u' / U), u' = u - U; gain 2 is torque ~ U^2 at fixed pitch and tip
+    speed ratio. It goes negative (a torque reversal) when u' < -U / gain."""
+    return mean_torque_nm * (1.0 + gain * (np.asarray(u_m_s, dtype=float) - mean_wind_speed_m_s) / mean_wind_speed_m_s)
+
+
+def read_torque_csv(path, covers_s, key="operating.wind_csv"):
+    """(times (n,) s, torques (n,) N m) from a CSV file with a header `time_s,torque_nm`.
+
+    Refused with ConfigError naming `key`: a missing or unreadable file, another header, a row
+    that is not two finite numbers, times not strictly increasing, fewer than 2 rows, or times
+    not covering [0, covers_s] (s)."""
+    p = Path(path)
+    try:
+        with open(p, newline="") as fh:
+            rows = list(csv.reader(line for line in fh if line.strip() and not line.startswith("#")))
+    except (OSError, UnicodeDecodeError) as e:
+        reason = getattr(e, "strerror", None) or type(e).__name__
+        raise ConfigError(
+            f"{key} = {str(path)!r}: cannot be read ({reason}); allowed a CSV file time_s,torque_nm"
+        ) from None
+    if not rows or [c.strip() for c in rows[0]] != ["time_s", "torque_nm"]:
+        raise ConfigError(f"{key} = {str(path)!r}: first row must be the header time_s,torque_nm")
+    if len(rows) - 1 > MAX_CSV_ROWS:
+        raise ConfigError(f"{key} = {str(path)!r}: {len(rows) - 1} rows, allowed at most {MAX_CSV_ROWS}")
+    values = []
+    for line, row in enumerate(rows[1:], start=2):
+        try:
+            pair = [float(c) for c in row]
+        except ValueError:
+            pair = []
+        if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
+            raise ConfigError(f"{key} = {str(path)!r}: row {line} = {','.join(row)[:60]!r}: allowed two finite numbers")
+        values.append(pair)
+    if len(values) < 2:
+        raise ConfigError(f"{key} = {str(path)!r}: {len(values)} data rows, allowed at least 2")
+    t, torque = np.array(values).T
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        raise ConfigError(
+            f"{key} = {str(path)!r}: time_s not strictly increasing at row {bad[0] + 3} "
+            f"({t[bad[0] + 1]:g} after {t[bad[0]]:g}); allowed increasing times"
+        )
+    if t[0] > 0.0 or t[-1] < covers_s:
+        raise ConfigError(
+            f"{key} = {str(path)!r}: time_s spans {t[0]:g}..{t[-1]:g} s, allowed a span covering "
+            f"0..{covers_s:.4g} s (the record after settling, with the filter edge)"
+        )
+    return t, torque
+
+
+def wind_torque_series(op: OperatingConfig, covers_s):
+    """(times (n,) s, torques (n,) N m) of the wind mode of `op`: its CSV file, else a Kaimal
+    series (`kaimal_wind_speed`, step 1 / (20 cutoff)) mapped through `rotor_torque`, covering
+    [0, covers_s] (s)."""
+    if op.wind_csv is not None:
+        return read_torque_csv(op.wind_csv, covers_s)
+    step = 1.0 / (20.0 * op.wind_cutoff_hz)
+    t, u = kaimal_wind_speed(
+        covers_s,
+        step,
+        op.mean_wind_speed_m_s,
+        op.turbulence_intensity,
+        op.length_scale_m,
+        op.wind_cutoff_hz,
+        op.wind_seed,
+    )
+    return t, rotor_torque(u, op.mean_wind_speed_m_s, op.mean_torque_nm, op.torque_gain)
+
+
+def build_drive(config: GearboxConfig, start_time_s: float, covers_s: float):
+    """The drive of `config.operating` (None for mode "constant"), its schedule starting at
+    `start_time_s` (s, the end of settling) and covering `covers_s` (s) after it."""
+    op, d = config.operating, config.driver
+    if op.mode == "constant":
+        return None
+    if op.mode == "speed_ramp":
+        motor = InductionMotor(op.start_speed_rad_s, d.breakdown_torque_nm, d.breakdown_slip)
+        return ConverterDrive(motor, Ramp(op.start_speed_rad_s, op.end_speed_rad_s, start_time_s, op.ramp_time_s))
+    if op.mode == "torque_ramp":
+        t = np.array([0.0, op.ramp_time_s])
+        torque = np.array([op.start_torque_nm, op.end_torque_nm])
+    else:
+        t, torque = wind_torque_series(op, covers_s)
+    return TorqueDrive(tuple((start_time_s + t).tolist()), tuple(torque.tolist()))
+
+
+def drive_start_config(config: GearboxConfig) -> GearboxConfig:
+    """`config` with the driver at the start of its schedule: for a speed ramp, the machine's
+    synchronous speed at the ramp's start (the run begins at that steady state)."""
+    op = config.operating
+    if op.mode != "speed_ramp":
+        return config
+    return dataclasses.replace(
+        config, driver=dataclasses.replace(config.driver, synchronous_speed_rad_s=op.start_speed_rad_s)
+    )
+
+
+def steady_input_speed_rad_s(config: GearboxConfig, input_torque_nm: float) -> float:
+    """Input speed (rad/s) at which `input_torque_nm` (N m, > 0) balances the proportional
+    load, without losses: T_in = T_ref (w_in / R) / w_ref / R, R the product of the stages'
+    ratios z_driven / z_driver."""
+    s1, s2 = config.stages
+    ratio = (s1.driven.teeth / s1.driver.teeth) * (s2.driven.teeth / s2.driver.teeth)
+    load = config.load
+    return input_torque_nm * ratio**2 * load.reference_speed_rad_s / load.torque_nm
+
+
+def start_input_speed_rad_s(config: GearboxConfig, drive) -> float | None:
+    """The input speed (rad/s) the run starts at for a torque drive (None otherwise: the
+    motor's balance with the load gives it). A start torque at or below zero is refused."""
+    if not isinstance(drive, TorqueDrive):
+        return None
+    t0 = drive.torques_nm[0]
+    if t0 <= 0:
+        key = "operating.wind_csv" if config.operating.wind_csv else "operating.mean_torque_nm"
+        raise ConfigError(
+            f"{key}: the input torque at the start is {t0:.4g} N m; allowed > 0 (the run starts at the steady "
+            "state it drives; later values may be negative)"
+        )
+    return steady_input_speed_rad_s(config, t0)
