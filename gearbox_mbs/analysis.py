@@ -40,6 +40,11 @@ __all__ = [
     "sideband_energy_ratio",
     "sideband_acceptance",
     "condition_indicators",
+    "angle_resample",
+    "order_spectrum",
+    "order_map",
+    "tracked_order",
+    "resonance_peaks",
 ]
 
 # Two Hann lines closer than this (in bins) overlap in their main lobes (+/-2 bins each), so their
@@ -690,6 +695,138 @@ def condition_indicators(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies
 # ---------------------------------------------------------------------------------------------
 # Internals
 # ---------------------------------------------------------------------------------------------
+
+
+# ---------------------------------------------------------------------------------------------
+# Order tracking (run-ups and run-downs)
+# ---------------------------------------------------------------------------------------------
+
+
+def angle_resample(signal, angle_rad, samples_per_revolution):
+    """Computed order tracking: a record resampled at uniform steps of its shaft's angle.
+
+    Parameters
+    ----------
+    signal : array_like, shape (n,)
+        Record in any unit ``U``, sampled at the same instants as ``angle_rad``.
+    angle_rad : array_like, shape (n,)
+        Shaft angle in rad at each sample, strictly increasing (a shaft turning one way; for a
+        run-down as well as a run-up).
+    samples_per_revolution : int
+        Samples per revolution of the output grid (>= 4). To keep the resampling free of
+        aliasing it should be at least ``sample_rate_hz / f_rev_min``: the grid is then at least
+        as fine in time as the record everywhere, so nothing folds.
+
+    Returns
+    -------
+    revolutions : ndarray, shape (m,)
+        Angle grid in revolutions from the first sample, spacing ``1 / samples_per_revolution``.
+    resampled : ndarray, shape (m,)
+        The record at those angles in ``U`` (cubic spline through the samples), so a component
+        at a fixed multiple ``k`` of the shaft speed (order ``k``) becomes a sinusoid of ``k``
+        cycles per revolution whatever the speed does.
+    """
+    from scipy.interpolate import CubicSpline
+
+    x = np.asarray(signal, dtype=float)
+    theta = np.asarray(angle_rad, dtype=float)
+    if x.ndim != 1 or theta.shape != x.shape or x.size < 4:
+        raise ValueError("signal and angle_rad must be 1-D arrays of one length, at least 4 samples")
+    if not np.all(np.isfinite(theta)) or np.any(np.diff(theta) <= 0):
+        raise ValueError("angle_rad must be finite and strictly increasing")
+    if int(samples_per_revolution) != samples_per_revolution or samples_per_revolution < 4:
+        raise ValueError(f"samples_per_revolution = {samples_per_revolution}: allowed whole numbers >= 4")
+    revs = (theta - theta[0]) / (2.0 * np.pi)
+    grid = np.arange(int(np.floor(revs[-1] * samples_per_revolution)) + 1) / samples_per_revolution
+    return grid, CubicSpline(revs, x)(grid)
+
+
+def order_spectrum(resampled, samples_per_revolution, window="hann"):
+    """Amplitude spectrum against order of an angle-resampled record (`angle_resample`).
+
+    Returns (orders (m // 2 + 1,) in cycles per revolution, spacing ``1 / revolutions``;
+    amplitude in the record's unit, a component of order ``k`` and amplitude ``A`` reading
+    ``A``), through `amplitude_spectrum` with the revolution as the unit of time."""
+    return amplitude_spectrum(resampled, samples_per_revolution, window)
+
+
+def order_map(resampled, samples_per_revolution, revolutions_per_block, hop_revolutions, window="hann"):
+    """Order spectra of successive blocks of an angle-resampled record (a run-up's order map).
+
+    Parameters
+    ----------
+    resampled : array_like, shape (m,)
+        Record on a uniform angle grid (`angle_resample`), unit ``U``.
+    samples_per_revolution : int
+        Its samples per revolution.
+    revolutions_per_block, hop_revolutions : float
+        Block length and step in revolutions (> 0); the order resolution is
+        ``1 / revolutions_per_block``.
+
+    Returns
+    -------
+    centres : ndarray, shape (b,)
+        Block centres in revolutions from the start.
+    orders : ndarray, shape (k,)
+        Orders of the bins (cycles per revolution).
+    amplitude : ndarray, shape (b, k)
+        Amplitude in ``U`` per block and order (`amplitude_spectrum` of each block).
+    """
+    x = np.asarray(resampled, dtype=float)
+    n = int(round(revolutions_per_block * samples_per_revolution))
+    hop = int(round(hop_revolutions * samples_per_revolution))
+    if n < 8 or hop < 1:
+        raise ValueError("revolutions_per_block and hop_revolutions give blocks under 8 samples or no step")
+    if x.size < n:
+        raise ValueError(f"the record holds {x.size / samples_per_revolution:.3g} revolutions, fewer than one block")
+    starts = np.arange(0, x.size - n + 1, hop)
+    blocks = np.stack([x[s : s + n] for s in starts])
+    orders, amp = amplitude_spectrum(blocks, samples_per_revolution, window)
+    return (starts + 0.5 * n) / samples_per_revolution, orders, amp
+
+
+def tracked_order(orders, amplitude, order, tolerance_orders, window="hann"):
+    """Amplitude (shape (b,), unit of the map) of order `order` in each block of an order map
+    (`order_map`): the Hann-refined peak within ``order +/- tolerance_orders`` (`peak_near`)."""
+    return np.array([peak_near(orders, row, order, tolerance_orders, window)[1] for row in np.atleast_2d(amplitude)])
+
+
+def resonance_peaks(speed, amplitude, min_prominence_db=6.0):
+    """Resonances of a tracked order: local maxima of `amplitude` against `speed`.
+
+    Parameters
+    ----------
+    speed : array_like, shape (b,)
+        Shaft speed of each block (any unit, increasing or decreasing).
+    amplitude : array_like, shape (b,)
+        Tracked amplitude of one order (any unit), positive.
+    min_prominence_db : float
+        How far a peak must stand above the higher of the two minima that separate it from
+        higher peaks on either side (scipy.signal.find_peaks' prominence), in dB (default 6).
+
+    Returns
+    -------
+    list of (speed, amplitude, prominence_db), highest first; the speed of each is refined
+    by a parabola through the log amplitudes of the peak block and its two neighbours.
+    """
+    v = np.asarray(speed, dtype=float)
+    a = np.asarray(amplitude, dtype=float)
+    if v.shape != a.shape or v.ndim != 1:
+        raise ValueError("speed and amplitude must be 1-D arrays of one length")
+    good = np.isfinite(a) & (a > 0) & np.isfinite(v)
+    v, a = v[good], a[good]
+    if v.size < 3:
+        return []
+    db = 20.0 * np.log10(a)
+    idx, props = scipy.signal.find_peaks(db, prominence=min_prominence_db)
+    out = []
+    for i, prom in zip(idx, props["prominences"]):
+        y0, y1, y2 = db[i - 1], db[i], db[i + 1]
+        curve = y0 - 2 * y1 + y2
+        shift = 0.5 * (y0 - y2) / curve if curve < 0 else 0.0
+        step = 0.5 * (v[i + 1] - v[i - 1])
+        out.append((float(v[i] + shift * step), float(a[i]), float(prom)))
+    return sorted(out, key=lambda p: -p[1])
 
 
 def _window_samples(window, n):

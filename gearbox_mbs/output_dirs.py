@@ -28,7 +28,7 @@ from . import __version__
 from .errors import ConfigError
 
 MARKER_NAME = ".gearbox-mbs-run"
-KINDS = ("run", "sweep", "case", "figures")
+KINDS = ("run", "sweep", "case", "figures", "campbell", "runup")
 PNG_TEXT_KEY = "gearbox-mbs"  # tEXt chunk key that marks a PNG this program wrote
 # What a run (or case) and a sweep folder hold when this program wrote them (run_files, sweep):
 # a folder with anything else in it is not replaced whole, so a file a user added survives.
@@ -38,6 +38,18 @@ RUN_FILES = frozenset(
 SWEEP_FILES = frozenset(
     {MARKER_NAME, "sweep.csv", "sweep.csv.tmp", "sweep.png", "sweep_manifest.json", "sweep_manifest.json.tmp"}
 )
+# The `campbell` and `runup` commands' folders (gearbox_mbs/campbell.py, runup.py).
+CAMPBELL_FILES = frozenset(
+    {MARKER_NAME, "config.toml", "summary.json", "summary.json.tmp", "campbell.csv", "crossings.csv", "campbell.png"}
+)
+RUNUP_FILES = RUN_FILES | {
+    "waterfall.png",
+    "order_spectrum.png",
+    "tracked_orders.csv",
+    "order_spectrum.csv",
+    "resonances.csv",
+}
+_KIND_FILES = {"sweep": SWEEP_FILES, "campbell": CAMPBELL_FILES, "runup": RUNUP_FILES}
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<what>tmp|old)-(?P<pid>\d+)-[0-9A-Za-z_]+$")
 
 
@@ -74,7 +86,7 @@ def foreign_entry(folder, kind: str) -> str | None:
                 return f"{entry.name}/{inner}"
         elif _LEFTOVER.match(entry.name) and entry.is_dir() and marker_kind(entry) is not None:
             continue  # a killed write's temp folder, cleaned by clean_leftovers
-        elif entry.name not in (SWEEP_FILES if kind == "sweep" else RUN_FILES) or not entry.is_file():
+        elif entry.name not in _KIND_FILES.get(kind, RUN_FILES) or not entry.is_file():
             return entry.name
     return None
 

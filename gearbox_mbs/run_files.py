@@ -7,6 +7,8 @@ is replaced only if this program wrote it (gearbox_mbs.output_dirs).
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 import os
@@ -38,11 +40,25 @@ def _clean(obj):
     return obj
 
 
+def csv_text(header, rows) -> str:
+    """CSV text of a header row and data rows (iterables of numbers or strings)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def json_text(data) -> str:
+    """JSON text of `data` (numpy numbers and arrays as plain ones, NaN and inf as null)."""
+    return json.dumps(_clean(data), indent=2, default=_json_default)
+
+
 def write_json(path, data):
     """Write JSON atomically (temp file, then rename)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_clean(data), indent=2, default=_json_default) + "\n")
+    tmp.write_text(json_text(data) + "\n")
     os.replace(tmp, path)
 
 

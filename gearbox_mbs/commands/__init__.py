@@ -12,10 +12,17 @@ import warnings
 
 from ..config import require_dynamics_sections
 from ..errors import ConfigError, SimulationFailed
-from . import mesh, simulate, sweep, validate
+from . import campbell, mesh, runup, simulate, sweep, validate
 from .arguments import Parser
 
-COMMANDS = {"mesh": mesh, "simulate": simulate, "validate": validate, "sweep": sweep}
+COMMANDS = {
+    "mesh": mesh,
+    "simulate": simulate,
+    "validate": validate,
+    "sweep": sweep,
+    "campbell": campbell,
+    "runup": runup,
+}
 
 
 def build_parser():

@@ -1,0 +1,66 @@
+"""`gearbox-mbs campbell`: the Campbell diagram of the linearised gearbox into a folder."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from ..config import load_config
+from ..output_dirs import prepare_output_dir
+from .arguments import config_args, severity
+from .simulate import WEAR_MODELS
+
+SPEED_RANGE = (0.1, 2.0, 39)  # default --speeds-rpm: fractions of the driver's synchronous speed, count
+
+
+def add_parser(sub):
+    p = sub.add_parser("campbell", help="natural frequencies against input speed, with the order lines")
+    config_args(p)
+    p.add_argument(
+        "--speeds-rpm",
+        metavar="START:STOP:N",
+        help=f"input speeds (rpm): N evenly spaced from START to STOP, 0 < START < STOP <= 1e5, N in [2, 1000] "
+        f"(default {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the driver's synchronous speed, {SPEED_RANGE[2]} speeds)",
+    )
+    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
+    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+    p.add_argument(
+        "--out",
+        default="runs/campbell",
+        help="output folder (default runs/campbell): new, empty, or an earlier campbell folder of this program",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary (speeds, natural frequencies) as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def run(args) -> int:
+    from ..campbell import campbell_diagram, campbell_summary, order_crossings, speed_grid, write_campbell_directory
+    from ..run_files import json_text
+
+    over = {}
+    if args.wear_model is not None:
+        over["wear.model"] = args.wear_model
+    if args.severity is not None:
+        over["wear.severity"] = args.severity
+    config = load_config(args.config, args.preset, over)
+    if args.speeds_rpm is not None:
+        speeds = speed_grid(args.speeds_rpm)
+    else:
+        sync = config.driver.synchronous_speed_rad_s * 30 / math.pi
+        speeds = speed_grid((SPEED_RANGE[0] * sync, SPEED_RANGE[1] * sync, SPEED_RANGE[2]))
+    prepare_output_dir("--out", args.out, "campbell")
+    diagram = campbell_diagram(config, speeds, progress=not args.quiet)
+    crossings = order_crossings(diagram.speeds_rpm, diagram.frequencies_hz, diagram.orders)
+    summary = campbell_summary(diagram, crossings)
+    write_campbell_directory(args.out, diagram, crossings, config.source, summary)
+    if args.json:
+        print(json_text(summary))
+    else:
+        f = diagram.frequencies_hz
+        print(
+            f"{args.out}: {len(speeds)} speeds {speeds[0]:.4g}..{speeds[-1]:.4g} rpm, {f.shape[1]} modes "
+            f"{f.min():.4g}..{f.max():.4g} Hz, {len(crossings)} crossings with the order lines (crossings.csv)"
+        )
+    if not args.quiet:
+        print("campbell: done", file=sys.stderr)
+    return 0

@@ -1,0 +1,120 @@
+"""`gearbox-mbs runup`: a run-up (or run-down) through a converter speed ramp, order-tracked."""
+
+from __future__ import annotations
+
+from ..config import (
+    DEFAULT_PRESET,
+    MAX_DURATION_S,
+    MAX_TIME_STEP_S,
+    SAMPLE_RATE_HZ,
+    load_config,
+    load_file_data,
+    load_preset_data,
+)
+from ..output_dirs import prepare_output_dir
+from .arguments import config_args, number, severity
+from .simulate import WEAR_MODELS
+
+SPEED_RPM = (1.0, 1e5)
+END_OVER_START = 2.0  # default --end-rpm when the config has no speed ramp: twice the start
+
+
+def add_parser(sub):
+    p = sub.add_parser("runup", help="run-up through a converter speed ramp: waterfall, order tracking, resonances")
+    config_args(p)
+    speed = number(*SPEED_RPM)
+    p.add_argument(
+        "--start-rpm",
+        type=speed,
+        help="converter synchronous speed at the start (rpm), 1..1e5 (default [operating] start_speed_rpm, "
+        "else the driver's synchronous speed)",
+    )
+    p.add_argument(
+        "--end-rpm",
+        type=speed,
+        help="converter synchronous speed at the end (rpm), 1..1e5; below the start for a run-down "
+        f"(default [operating] end_speed_rpm of a speed_ramp config, else {END_OVER_START:g} x the start)",
+    )
+    p.add_argument(
+        "--ramp-time",
+        type=number(0.0, MAX_DURATION_S, low_open=True),
+        help="ramp duration (s), (0, 1e4]; the record is the ramp (default [operating] ramp_time_s, 1 s)",
+    )
+    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
+    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+    p.add_argument(
+        "--sample-rate",
+        type=number(*SAMPLE_RATE_HZ),
+        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
+    )
+    p.add_argument(
+        "--time-step",
+        type=number(0.0, MAX_TIME_STEP_S, low_open=True),
+        help="solver time step (s), at most the RK4 stability limit; default from the stiffest mode",
+    )
+    p.add_argument(
+        "--out",
+        default="runs/runup",
+        help="output folder (default runs/runup): new, empty, or an earlier runup folder of this program",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary (with the resonance peaks) as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def runup_overrides(args, base) -> dict:
+    """Config overrides of a run-up from the flags and the base config mapping `base`: a speed
+    ramp whose record is the ramp."""
+    op = base.get("operating", {}) if isinstance(base.get("operating", {}), dict) else {}
+    ramp = op.get("mode") == "speed_ramp"
+    sync = base.get("driver", {}).get("synchronous_speed_rpm")
+    start = args.start_rpm if args.start_rpm is not None else op.get("start_speed_rpm", sync)
+    end = args.end_rpm
+    if end is None:
+        end = op.get("end_speed_rpm") if ramp and "end_speed_rpm" in op else None
+    if end is None and isinstance(start, (int, float)) and not isinstance(start, bool):
+        end = END_OVER_START * start
+    ramp_time = args.ramp_time if args.ramp_time is not None else op.get("ramp_time_s", 1.0)
+    over = {
+        "operating.mode": "speed_ramp",
+        "operating.start_speed_rpm": start,
+        "operating.end_speed_rpm": end,
+        "operating.ramp_time_s": ramp_time,
+        "solver.duration_s": ramp_time,
+    }
+    for flag, key in (
+        ("wear_model", "wear.model"),
+        ("severity", "wear.severity"),
+        ("sample_rate", "solver.sample_rate_hz"),
+        ("time_step", "solver.time_step_s"),
+    ):
+        if getattr(args, flag) is not None:
+            over[key] = getattr(args, flag)
+    return {k: v for k, v in over.items() if v is not None}
+
+
+def run(args) -> int:
+    from ..run_files import json_text
+    from ..runup import analyse_runup, runup_summary, write_runup_directory
+    from ..simulation import simulate
+
+    base = load_file_data(args.config) if args.config is not None else load_preset_data(args.preset or DEFAULT_PRESET)
+    config = load_config(args.config, args.preset, runup_overrides(args, base))
+    prepare_output_dir("--out", args.out, "runup")
+    result = simulate(config, progress=not args.quiet)  # a divergence: exit 1, nothing written
+    analysed = analyse_runup(result, config)
+    summary = runup_summary(result, config, analysed)
+    write_runup_directory(args.out, result, analysed, summary, config.source)
+    if args.json:
+        print(json_text(summary))
+    else:
+        lo, hi = summary["runup"]["input_speed_range_rpm"]
+        print(
+            f"{args.out}: run-up {lo:.1f}..{hi:.1f} rpm input in {config.operating.ramp_time_s:g} s, "
+            f"energy balance error {summary['energy_balance_error']:.2e}; resonances:"
+        )
+        for r in summary["runup"]["resonances"]:
+            print(
+                f"  {r['order_label']:5s} on {r['sensor']}: {r['speed_rpm']:.1f} rpm, {r['frequency_hz']:.1f} Hz, "
+                f"{r['prominence_db']:.1f} dB above its surroundings"
+            )
+    return 0
