@@ -74,13 +74,20 @@ def plot_waterfall(result, analysed, path=None):
         f, t, s = scipy.signal.spectrogram(x, fs, window="hann", nperseg=nseg, noverlap=nseg * 3 // 4, mode="magnitude")
         seg_speed = np.interp(t + result.t[0], result.t, speed)
         db = 20 * np.log10(np.maximum(s, 1e-30) / max(float(s.max()), 1e-30))
-        mesh = ax.pcolormesh(f, seg_speed, db.T, shading="nearest", vmin=-80, vmax=0, cmap="viridis")
+        mesh = ax.pcolormesh(f, seg_speed, db.T, shading="nearest", vmin=-60, vmax=0, cmap="viridis")
         fig.colorbar(mesh, ax=ax, label="amplitude (dB re max)")
         for label, order in analysed["order_values"].items():
             if analysed["sensors"][label] != sensor:
                 continue
             ax.plot(order * seg_speed / 60.0, seg_speed, color="w", lw=0.6, ls="--")
-            ax.annotate(label, (order * seg_speed[-1] / 60.0, seg_speed[-1]), color="w", fontsize=8)
+            ax.annotate(
+                label,
+                (order * seg_speed[-1] / 60.0, seg_speed[-1]),
+                textcoords="offset points",
+                xytext=(3, -12),
+                color="w",
+                fontsize=8,
+            )
         for fn in result.summary.get("natural_frequencies_hz", []):
             if fn < fs / 2:
                 ax.axvline(fn, color="w", lw=0.4, ls=":")
