@@ -8,6 +8,7 @@ import pytest
 
 from gearbox_mbs.config import load_config
 from gearbox_mbs.drive_models import InductionMotor
+from gearbox_mbs.errors import ConfigError
 from gearbox_mbs.input_drive import (
     ConverterDrive,
     Ramp,
@@ -18,7 +19,6 @@ from gearbox_mbs.input_drive import (
     rotor_torque,
     steady_input_speed_rad_s,
 )
-from gearbox_mbs.errors import ConfigError
 from gearbox_mbs.simulation import simulate
 
 RPM = math.pi / 30
