@@ -251,6 +251,7 @@ def simulate(
     else:
         result = _partial_result(plant, t, q, v, wall, window[0])
     result.summary["time_step_s"] = h
+    result.summary["operating"] = operating_summary(config)
     if watch.failure is not None:
         result.failed, result.error = True, watch.failure
         result.summary.update(status="failed", error=watch.failure)
@@ -271,6 +272,32 @@ def operating_plant(config: GearboxConfig, severity, start_time_s, covers_s) -> 
     )
     plant.drive = drive
     return plant
+
+
+def operating_summary(config: GearboxConfig) -> dict:
+    """summary.json `operating`: the mode of [operating] and the settings it uses (rpm, s, N m)."""
+    op = config.operating
+    out = {"mode": op.mode}
+    if op.mode == "speed_ramp":
+        out.update(start_speed_rpm=op.start_speed_rad_s * 30 / math.pi, end_speed_rpm=op.end_speed_rad_s * 30 / math.pi)
+    elif op.mode == "torque_ramp":
+        out.update(start_torque_nm=op.start_torque_nm, end_torque_nm=op.end_torque_nm)
+    elif op.mode == "wind" and op.wind_csv is not None:
+        out.update(wind_csv=op.wind_csv)
+    elif op.mode == "wind":
+        out.update(
+            spectrum="Kaimal (IEC 61400-1 Ed. 3 Annex C)",
+            mean_wind_speed_m_s=op.mean_wind_speed_m_s,
+            turbulence_intensity=op.turbulence_intensity,
+            length_scale_m=op.length_scale_m,
+            cutoff_hz=op.wind_cutoff_hz,
+            seed=op.wind_seed,
+            mean_torque_nm=op.mean_torque_nm,
+            torque_gain=op.torque_gain,
+        )
+    if op.mode in ("speed_ramp", "torque_ramp"):
+        out["ramp_time_s"] = op.ramp_time_s
+    return out
 
 
 def driver_torque_nm(plant: GearboxPlant, t, speed_rad_s) -> np.ndarray:

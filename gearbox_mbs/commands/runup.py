@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..config import (
     DEFAULT_PRESET,
     MAX_DURATION_S,
@@ -11,6 +13,7 @@ from ..config import (
     load_file_data,
     load_preset_data,
 )
+from ..errors import ConfigError
 from ..output_dirs import prepare_output_dir
 from .arguments import config_args, number, severity
 from .simulate import WEAR_MODELS
@@ -92,6 +95,22 @@ def runup_overrides(args, base) -> dict:
     return {k: v for k, v in over.items() if v is not None}
 
 
+MIN_REVOLUTIONS = 2.0  # order tracking works on whole revolutions: at least two blocks of one
+
+
+def check_revolutions(config):
+    """ConfigError unless the ramp turns the input shaft at least MIN_REVOLUTIONS times (from
+    the converter's mean synchronous speed, which the shaft follows within its slip)."""
+    op = config.operating
+    revs = 0.5 * (op.start_speed_rad_s + op.end_speed_rad_s) / (2 * math.pi) * op.ramp_time_s
+    if revs < MIN_REVOLUTIONS:
+        raise ConfigError(
+            f"--ramp-time / operating.ramp_time_s = {op.ramp_time_s:g} s: the ramp turns the input about "
+            f"{revs:.2g} revolutions, allowed at least {MIN_REVOLUTIONS:g} (order tracking works on whole "
+            "revolutions): a longer ramp or higher speeds"
+        )
+
+
 def run(args) -> int:
     from ..run_files import json_text
     from ..runup import analyse_runup, runup_summary, write_runup_directory
@@ -99,6 +118,7 @@ def run(args) -> int:
 
     base = load_file_data(args.config) if args.config is not None else load_preset_data(args.preset or DEFAULT_PRESET)
     config = load_config(args.config, args.preset, runup_overrides(args, base))
+    check_revolutions(config)
     prepare_output_dir("--out", args.out, "runup")
     result = simulate(config, progress=not args.quiet)  # a divergence: exit 1, nothing written
     analysed = analyse_runup(result, config)
