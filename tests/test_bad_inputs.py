@@ -97,6 +97,17 @@ def _duplicate_shaft_name(data):
     data["shaft"][1]["name"] = "input"
 
 
+def _operating(load_model=None, **keys):
+    """An [operating] section with `keys`; `load_model` replaces [load] model."""
+
+    def edit(data):
+        data["operating"] = dict(keys)
+        if load_model is not None:
+            data["load"]["model"] = load_model
+
+    return edit
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -167,6 +178,52 @@ CONFIG_CASES = [
     ("teeth-missing", _delete(D1 + ("teeth",)), "stage[0].driver.teeth"),
     # Accepted by the geometry (above the undercut limit) but the mate's tip reaches the fillet.
     ("form-circle-interference", _set(("stage", 1, "driver", "profile_shift"), -1.0), "stage[1].driven.profile_shift"),
+    ("operating-mode-unknown", _operating(mode="sine"), "operating.mode"),
+    ("operating-mode-number", _operating(mode=2), "operating.mode"),
+    ("operating-unknown-key", _operating(mode="speed_ramp", end_rpm=300.0), "operating.end_rpm"),
+    ("operating-start-speed-zero", _operating(mode="speed_ramp", start_speed_rpm=0.0), "operating.start_speed_rpm"),
+    ("operating-end-speed-huge", _operating(mode="speed_ramp", end_speed_rpm=1e6), "operating.end_speed_rpm"),
+    ("operating-end-speed-nan", _operating(mode="speed_ramp", end_speed_rpm=NAN), "operating.end_speed_rpm"),
+    ("operating-ramp-time-zero", _operating(mode="speed_ramp", ramp_time_s=0.0), "operating.ramp_time_s"),
+    ("operating-ramp-time-string", _operating(mode="speed_ramp", ramp_time_s="1"), "operating.ramp_time_s"),
+    (
+        "operating-torque-ramp-constant-load",
+        _operating(mode="torque_ramp", start_torque_nm=300.0, end_torque_nm=100.0),
+        "load.model",
+    ),
+    (
+        "operating-torque-ramp-no-end",
+        _operating("proportional", mode="torque_ramp", start_torque_nm=300.0),
+        "operating.end_torque_nm",
+    ),
+    (
+        "operating-torque-ramp-negative-start",
+        _operating("proportional", mode="torque_ramp", start_torque_nm=-3.0, end_torque_nm=100.0),
+        "operating.start_torque_nm",
+    ),
+    (
+        "operating-end-torque-huge",
+        _operating("proportional", mode="torque_ramp", start_torque_nm=3.0, end_torque_nm=1e12),
+        "operating.end_torque_nm",
+    ),
+    ("operating-wind-no-torque", _operating("proportional", mode="wind"), "operating.mean_torque_nm"),
+    ("operating-wind-constant-load", _operating(mode="wind", mean_torque_nm=300.0), "load.model"),
+    (
+        "operating-wind-speed-zero",
+        _operating("proportional", mode="wind", mean_torque_nm=300.0, mean_wind_speed_m_s=0.0),
+        "operating.mean_wind_speed_m_s",
+    ),
+    (
+        "operating-turbulence-above-one",
+        _operating("proportional", mode="wind", mean_torque_nm=300.0, turbulence_intensity=1.5),
+        "operating.turbulence_intensity",
+    ),
+    ("operating-length-scale-inf", _operating(mode="constant", length_scale_m=INF), "operating.length_scale_m"),
+    ("operating-seed-fraction", _operating(mode="constant", seed=1.5), "operating.seed"),
+    ("operating-cutoff-zero", _operating(mode="constant", wind_cutoff_hz=0.0), "operating.wind_cutoff_hz"),
+    ("operating-gain-negative", _operating(mode="constant", torque_gain=-1.0), "operating.torque_gain"),
+    ("operating-csv-number", _operating(mode="constant", wind_csv=3), "operating.wind_csv"),
+    ("operating-mean-torque-zero", _operating(mode="constant", mean_torque_nm=0.0), "operating.mean_torque_nm"),
 ]
 
 
@@ -284,6 +341,8 @@ def test_mesh_only_config_refused_by_the_dynamics_commands(argv, tmp_path, monke
 SIM = ["simulate", "--out", "out"]
 VAL = ["validate", "--reference-method", "rk4"]
 SWEEP = ["sweep", "--out", "out", "--jobs", "1", "--duration", "0.01"]
+CAMPBELL = ["campbell", "--out", "out"]
+RUNUP = ["runup", "--out", "out"]
 FLAG_CASES = [
     ("mesh-stage-0", ["mesh", "--stage", "0"], "--stage"),
     ("mesh-stage-3", ["mesh", "--stage", "3"], "--stage"),
@@ -357,6 +416,27 @@ FLAG_CASES = [
         "bearing[1].radial_stiffness_n_m",
     ),
     ("sweep-param-unknown-key", SWEEP + ["--param", "load.torque=80"], "load.torque"),
+    ("campbell-speeds-word", CAMPBELL + ["--speeds-rpm", "fast"], "--speeds-rpm"),
+    ("campbell-speeds-reversed", CAMPBELL + ["--speeds-rpm", "500:100:5"], "--speeds-rpm"),
+    ("campbell-speeds-one", CAMPBELL + ["--speeds-rpm", "100:500:1"], "--speeds-rpm"),
+    ("campbell-speeds-fraction", CAMPBELL + ["--speeds-rpm", "100:500:2.5"], "--speeds-rpm"),
+    ("campbell-speeds-zero-start", CAMPBELL + ["--speeds-rpm", "0:500:5"], "--speeds-rpm"),
+    ("campbell-speeds-nan", CAMPBELL + ["--speeds-rpm", "nan:500:5"], "--speeds-rpm"),
+    ("campbell-speeds-too-many", CAMPBELL + ["--speeds-rpm", "100:500:5000"], "--speeds-rpm"),
+    ("campbell-speeds-two-parts", CAMPBELL + ["--speeds-rpm", "100:500"], "--speeds-rpm"),
+    ("campbell-speeds-huge", CAMPBELL + ["--speeds-rpm", "100:1e6:5"], "--speeds-rpm"),
+    ("campbell-severity-nan", CAMPBELL + ["--severity", "nan"], "--severity"),
+    ("campbell-wear-model-unknown", CAMPBELL + ["--wear-model", "linear"], "--wear-model"),
+    ("runup-start-zero", RUNUP + ["--start-rpm", "0"], "--start-rpm"),
+    ("runup-start-word", RUNUP + ["--start-rpm", "slow"], "--start-rpm"),
+    ("runup-end-nan", RUNUP + ["--end-rpm", "nan"], "--end-rpm"),
+    ("runup-end-huge", RUNUP + ["--end-rpm", "1e6"], "--end-rpm"),
+    ("runup-ramp-time-zero", RUNUP + ["--ramp-time", "0"], "--ramp-time"),
+    ("runup-ramp-time-inf", RUNUP + ["--ramp-time", "inf"], "--ramp-time"),
+    ("runup-ramp-too-short", RUNUP + ["--ramp-time", "0.01"], "at least 2"),
+    ("runup-sample-rate-low", RUNUP + ["--sample-rate", "10"], "--sample-rate"),
+    ("runup-time-step-zero", RUNUP + ["--time-step", "0"], "--time-step"),
+    ("runup-severity-above-one", RUNUP + ["--severity", "1.5"], "--severity"),
 ]
 
 
@@ -364,6 +444,30 @@ FLAG_CASES = [
 def test_bad_flag_is_refused(argv, fragment, tmp_path, monkeypatch, capsys):
     line = _main(argv, tmp_path, monkeypatch, capsys)
     assert fragment in line
+
+
+WIND_CSV_CASES = [
+    ("csv-missing", None, "cannot be read"),
+    ("csv-not-increasing", "time_s,torque_nm\n0,300\n0.2,310\n0.1,320\n1,300\n", "strictly increasing"),
+    ("csv-nan", "time_s,torque_nm\n0,300\n0.1,nan\n1,300\n", "two finite numbers"),
+    ("csv-short", "time_s,torque_nm\n0,300\n0.02,300\n", "covering"),
+    ("csv-no-header", "0,300\n1,300\n", "header"),
+    ("csv-negative-start", "time_s,torque_nm\n0,-300\n1,300\n", "at the start"),
+]
+
+
+@pytest.mark.parametrize("text, fragment", [c[1:] for c in WIND_CSV_CASES], ids=[c[0] for c in WIND_CSV_CASES])
+def test_bad_wind_csv_is_refused(text, fragment, tmp_path, monkeypatch, capsys):
+    """The series is read when the run is set up, before the solver: exit 2, nothing written."""
+    data = load_preset_data("wind_turbine_rig")
+    data["load"]["model"] = "proportional"
+    data["load"]["reference_speed_rpm"] = 743.0
+    data["operating"] = {"mode": "wind", "wind_csv": "wind.csv"}
+    (tmp_path / "wind.toml").write_text(to_toml(data))
+    if text is not None:
+        (tmp_path / "wind.csv").write_text(text)
+    line = _main(["simulate", "wind.toml", "--out", "out", "--duration", "0.05"], tmp_path, monkeypatch, capsys)
+    assert "operating.wind_csv" in line and fragment in line
 
 
 def test_validate_duration_has_the_bound_of_solver_duration(tmp_path, monkeypatch, capsys):
