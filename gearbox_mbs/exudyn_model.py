@@ -26,6 +26,7 @@ from exudyn.itemInterface import (
 )
 
 from .exudyn_import import exu  # first: it selects the fast build
+from .input_drive import Ramp, TorqueDrive
 from .mesh_connector import add_mesh_connectors
 from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof
 
@@ -147,33 +148,35 @@ def add_rotors_and_shafts(mbs, plant: GearboxPlant, planar):
 
 
 def add_driver_and_load(mbs, plant: GearboxPlant, ground_marker, driver_node, load_node):
-    """Induction-machine torque on the driver rotor (a user-function spring to ground, so it
-    stays in the Newton Jacobian) and the generator torque on the load rotor."""
-    ws, tb, sb = plant.motor.synchronous_speed_rad_s, plant.motor.breakdown_torque_nm, plant.motor.breakdown_slip
-    if plant.drive is not None:
-        # A time-varying drive stays a Python function: one scalar call of about 1 us per
-        # stage, small beside the meshes (docs/exudyn_notes.md, "Time-varying drives").
-        torque = plant.drive.torque
-
-        def drive_torque(mbs, t, item_number, u, v, k, d, offset):
-            return -torque(t, v)
-
-        spring = _spring(mbs, "driver_input_drive", ground_marker, _coordinate_marker(mbs, driver_node), 0.0, 0.0)
-        mbs.SetObjectParameter(spring, "springForceUserFunction", drive_torque)
-        keep = [drive_torque]
+    """The input drive on the driver rotor (user-function springs to ground, so they stay in
+    the Newton Jacobian): the induction machine, on a converter ramp (`plant.drive` a
+    ConverterDrive) or not, or a prescribed torque (a TorqueDrive); and the generator torque on
+    the load rotor."""
+    drive = plant.drive
+    if isinstance(drive, TorqueDrive):
+        keep = _add_torque_source(mbs, ground_marker, driver_node, drive)
     else:
-        keep = _add_induction_machine(mbs, ground_marker, driver_node, ws, tb, sb)
+        # The machine at a fixed synchronous speed is a ramp that never moves.
+        ws = plant.motor.synchronous_speed_rad_s
+        ramp = drive.synchronous_speed if drive is not None else Ramp(ws, ws, 0.0, 1.0)
+        keep = _add_induction_machine(
+            mbs, ground_marker, driver_node, ramp, plant.motor.breakdown_torque_nm, plant.motor.breakdown_slip
+        )
     _add_generator(mbs, plant, ground_marker, load_node)
     return keep
 
 
-def _add_induction_machine(mbs, ground_marker, driver_node, ws, tb, sb):
-    """The Kloss curve at synchronous speed `ws` (rad/s), breakdown torque `tb` (N m) and slip
-    `sb` as a symbolic spring to ground on the driver rotor. Returns what must stay alive."""
+def _add_induction_machine(mbs, ground_marker, driver_node, ramp, tb, sb):
+    """The Kloss curve with breakdown torque `tb` (N m) and slip `sb` at the synchronous speed
+    of `ramp` (input_drive.Ramp, rad/s, a converter's frequency ramp) as a symbolic spring to
+    ground on the driver rotor. Returns what must stay alive."""
+    w0, dw, t0, span = ramp.start, ramp.end - ramp.start, ramp.start_time_s, ramp.duration_s
+    esym = exu.symbolic
 
     def driver_torque(mbs, t, item_number, u, v, k, d, offset):
-        # The Kloss curve written out (not InductionMotor.torque) so Exudyn can record it as a
-        # symbolic expression that runs in C++; a test checks the two agree.
+        # The Kloss curve and the ramp written out (not InductionMotor.torque, ConverterDrive)
+        # so Exudyn records them as a symbolic expression that runs in C++; tests check they agree.
+        ws = w0 + dw * esym.min(1.0, esym.max(0.0, (t - t0) / span)) if dw else w0
         slip = 1.0 - v / ws
         return -2.0 * tb / (slip / sb + sb / slip)
 
@@ -181,6 +184,20 @@ def _add_induction_machine(mbs, ground_marker, driver_node, ws, tb, sb):
     symbolic = CreateSymbolicUserFunction(mbs, driver_torque, "springForceUserFunction", spring)
     mbs.SetObjectParameter(spring, "springForceUserFunction", symbolic)
     return [symbolic, driver_torque]
+
+
+def _add_torque_source(mbs, ground_marker, driver_node, drive):
+    """A prescribed input torque (input_drive.TorqueDrive) on the driver rotor: a Python spring
+    function reading the series by bisection (about 1 us a call; docs/exudyn_notes.md).
+    Returns what must stay alive."""
+    torque = drive.torque
+
+    def drive_torque(mbs, t, item_number, u, v, k, d, offset):
+        return -torque(t, v)
+
+    spring = _spring(mbs, "driver_input_torque", ground_marker, _coordinate_marker(mbs, driver_node), 0.0, 0.0)
+    mbs.SetObjectParameter(spring, "springForceUserFunction", drive_torque)
+    return [drive_torque]
 
 
 def _add_generator(mbs, plant, ground_marker, load_node):

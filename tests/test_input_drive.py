@@ -19,6 +19,7 @@ from gearbox_mbs.input_drive import (
     rotor_torque,
     steady_input_speed_rad_s,
 )
+from gearbox_mbs.plant import LOAD
 from gearbox_mbs.simulation import simulate
 
 RPM = math.pi / 30
@@ -191,3 +192,39 @@ def test_wind_torque_run_balances_energy_and_repeats_with_its_seed():
     assert np.array_equal(a.signals["driver_torque_nm"], b.signals["driver_torque_nm"])
     torque = a.signals["driver_torque_nm"]
     assert np.ptp(torque) > 10.0  # the turbulence is there
+
+
+@pytest.mark.parametrize(
+    "over",
+    [
+        {"operating.mode": "speed_ramp", "operating.start_speed_rpm": 205.0, "operating.end_speed_rpm": 400.0},
+        {
+            **PROPORTIONAL,
+            "operating.mode": "wind",
+            "operating.mean_torque_nm": 350.0,
+            "operating.wind_cutoff_hz": 200.0,
+        },
+    ],
+    ids=["converter-ramp-symbolic", "wind-torque-python"],
+)
+def test_exudyn_applies_the_drive_the_bookkeeping_counts(over):
+    """The torque Exudyn applies (its own end-of-step driver-rotor acceleration) equals the
+    drive's torque at the stored time and speed, which the energy balance integrates: the
+    symbolic ramp in C++ and the Python series agree with input_drive to 1e-9 of the
+    acceleration (docs/checks.md, "Operating envelope"). The ramp starts at 0 and is steep
+    (195 rpm in 7.5 ms) so the torque changes a lot over the 600 steps."""
+    from gearbox_mbs.exudyn_model import build_two_stage_gearbox
+    from gearbox_mbs.plant import DRIVER
+    from gearbox_mbs.simulation import mesh_signals, operating_plant, output_accelerations
+    from tests.test_output_accelerations import STEP_S, STEPS, _exudyn_accelerations
+
+    config = load_config(None, None, {**over, "operating.ramp_time_s": STEPS * STEP_S})
+    plant = operating_plant(config, None, 0.0, 0.1)
+    q, v, want = _exudyn_accelerations(build_two_stage_gearbox(plant, STEP_S))
+    t = np.arange(len(q)) * STEP_S
+    t_drive = plant.drive.torques(t, v[:, DRIVER])
+    t_load = np.array([plant.load.torque(w) for w in v[:, LOAD]])
+    got = output_accelerations(plant, q, v, mesh_signals(plant, q, v), t_drive, t_load)
+    scale = np.max(np.abs(want[1:, DRIVER]))
+    assert np.max(np.abs(got[1:, DRIVER] - want[1:, DRIVER])) < 1e-9 * scale
+    assert np.ptp(t_drive) > 5.0  # the drive moved
