@@ -78,9 +78,9 @@ class ConverterDrive:
         return self.motor.damping_nms_rad(speed_rad_s)
 
     @property
-    def max_speed_rad_s(self) -> float:
-        """Highest synchronous speed of the ramp (rad/s)."""
-        return max(self.synchronous_speed.start, self.synchronous_speed.end)
+    def speed_scale(self) -> float:
+        """Highest over the start synchronous speed: how far the ramp raises every speed."""
+        return max(1.0, self.synchronous_speed.end / self.synchronous_speed.start)
 
 
 @dataclass(frozen=True)
@@ -111,9 +111,10 @@ class TorqueDrive:
         return 0.0
 
     @property
-    def max_speed_rad_s(self) -> float:
-        """A torque source sets no speed: 0."""
-        return 0.0
+    def speed_scale(self) -> float:
+        """Largest torque over the start torque: against the proportional load the steady
+        speed is proportional to the torque, so this is how far the series raises every speed."""
+        return max(1.0, max(abs(x) for x in self.torques_nm) / abs(self.torques_nm[0]))
 
 
 def kaimal_spectrum(frequency_hz, mean_wind_speed_m_s, turbulence_intensity, length_scale_m):

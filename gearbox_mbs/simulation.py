@@ -349,8 +349,8 @@ class _Watch:
         self.last_print = self.start
         plant = model.plant
         w_sync = plant.motor.synchronous_speed_rad_s
-        ramp = plant.drive.max_speed_rad_s if plant.drive is not None else 0.0
-        self.speed_limit = 3.0 * max(w_sync, ramp, float(np.max(plant.speeds_rad_s)))
+        scale = plant.drive.speed_scale if plant.drive is not None else 1.0
+        self.speed_limit = 3.0 * scale * max(w_sync, float(np.max(plant.speeds_rad_s)))
         self.index = np.asarray(model.exudyn_index, dtype=int)
         self.speed_plant = [DRIVER, LOAD, dof(1, "t"), dof(3, "t")]
         self.mass = np.asarray(plant.mass_vector, dtype=float)

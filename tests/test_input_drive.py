@@ -228,3 +228,19 @@ def test_exudyn_applies_the_drive_the_bookkeeping_counts(over):
     scale = np.max(np.abs(want[1:, DRIVER]))
     assert np.max(np.abs(got[1:, DRIVER] - want[1:, DRIVER])) < 1e-9 * scale
     assert np.ptp(t_drive) > 5.0  # the drive moved
+
+
+def test_runaway_watch_allows_the_speeds_a_ramp_reaches():
+    """A converter ramp 150 -> 900 rpm raises every shaft's speed six-fold: the divergence watch
+    (3 x the highest operating speed) must scale with it, or a long run-up is stopped as a
+    runaway half-way (it was, at 4 times the start speeds)."""
+    from gearbox_mbs.exudyn_model import build_two_stage_gearbox
+    from gearbox_mbs.simulation import _Watch, operating_plant
+
+    over = {"operating.mode": "speed_ramp", "operating.start_speed_rpm": 150.0, "operating.end_speed_rpm": 900.0}
+    plant = operating_plant(load_config(None, None, over), None, 0.2, 8.0)
+    assert plant.drive.speed_scale == pytest.approx(6.0)
+    watch = _Watch(build_two_stage_gearbox(plant, 1e-4), 8.2, False)
+    assert watch.speed_limit >= 3 * 6.0 * np.max(plant.speeds_rad_s)
+    torque = TorqueDrive((0.0, 1.0), (100.0, -400.0))
+    assert torque.speed_scale == pytest.approx(4.0)
