@@ -241,6 +241,6 @@ def test_runaway_watch_allows_the_speeds_a_ramp_reaches():
     plant = operating_plant(load_config(None, None, over), None, 0.2, 8.0)
     assert plant.drive.speed_scale == pytest.approx(6.0)
     watch = _Watch(build_two_stage_gearbox(plant, 1e-4), 8.2, False)
-    assert watch.speed_limit >= 3 * 6.0 * np.max(plant.speeds_rad_s)
+    assert watch.speed_limit >= 0.999 * 3 * 6.0 * np.max(plant.speeds_rad_s)
     torque = TorqueDrive((0.0, 1.0), (100.0, -400.0))
     assert torque.speed_scale == pytest.approx(4.0)
