@@ -47,6 +47,11 @@ def compare(
         raise ConfigError(f"--duration {duration_s:g}: allowed values > 0 s")
     if not tolerance > 0:
         raise ConfigError(f"--tolerance {tolerance:g}: allowed values > 0")
+    if config.operating.mode != "constant":
+        raise ConfigError(
+            f"operating.mode = {config.operating.mode!r}: validate compares the models with the machine at a "
+            "fixed synchronous speed (the reference has no time-varying drive); allowed 'constant'"
+        )
     fs = config.solver.sample_rate_hz
     settle = config.solver.settle_time_s
     ex = simulate(config, severity=severity, duration_s=duration_s, plant=exudyn_plant)

@@ -244,3 +244,13 @@ def test_runaway_watch_allows_the_speeds_a_ramp_reaches():
     assert watch.speed_limit >= 0.999 * 3 * 6.0 * np.max(plant.speeds_rad_s)
     torque = TorqueDrive((0.0, 1.0), (100.0, -400.0))
     assert torque.speed_scale == pytest.approx(4.0)
+
+
+def test_validate_refuses_a_time_varying_drive():
+    """The reference model has the constant machine only: comparing it with a ramped Exudyn run
+    would report the drive, not the assembly."""
+    from gearbox_mbs.validation import compare
+
+    config = load_config(None, None, {"operating.mode": "speed_ramp", "operating.end_speed_rpm": 300.0})
+    with pytest.raises(ConfigError, match="operating.mode"):
+        compare(config, duration_s=0.01, reference_method="rk4")
