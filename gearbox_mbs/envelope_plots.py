@@ -27,6 +27,7 @@ def plot_campbell(diagram, crossings, path=None):
     ax = fig.subplots()
     for j in range(f.shape[1]):
         ax.plot(v, f[:, j], color="k", lw=1.0, label="natural frequencies" if j == 0 else None)
+    shaft_lines = 0
     for label, order in diagram.orders.items():
         color, ls = _style(label)
         line = order * v / 60.0
@@ -34,7 +35,10 @@ def plot_campbell(diagram, crossings, path=None):
         inside = np.nonzero(line <= top)[0]
         if inside.size:
             i = inside[-1]
-            ax.annotate(label, (v[i], line[i]), textcoords="offset points", xytext=(3, 0), fontsize=8, color=color)
+            # The shaft lines end close together near the axis: their labels are stacked.
+            lift = 9 * shaft_lines if label.startswith("fr") else 0
+            shaft_lines += label.startswith("fr")
+            ax.annotate(label, (v[i], line[i]), textcoords="offset points", xytext=(3, lift), fontsize=8, color=color)
     if crossings:
         ax.plot(
             [c["speed_rpm"] for c in crossings],
