@@ -24,6 +24,8 @@ from .errors import ConfigError
 
 # Past this many samples a CSV series is refused: at 1 kHz, the longest run of [solver].
 MAX_CSV_ROWS = 10**7
+# A generated series of more points than this (its FFT about 1 GB) is refused.
+MAX_SERIES_POINTS = 2e7
 
 
 @dataclass(frozen=True)
@@ -212,6 +214,12 @@ def wind_torque_series(op: OperatingConfig, covers_s):
     if op.wind_csv is not None:
         return read_torque_csv(op.wind_csv, covers_s)
     step = 1.0 / (20.0 * op.wind_cutoff_hz)
+    if covers_s / step > MAX_SERIES_POINTS:
+        raise ConfigError(
+            f"operating.wind_cutoff_hz = {op.wind_cutoff_hz:g} Hz over {covers_s:.4g} s of record is "
+            f"{covers_s / step:.3g} series points (20 per period of the cutoff): allowed at most "
+            f"{MAX_SERIES_POINTS:.0e}; a lower cutoff or a shorter solver.duration_s"
+        )
     t, u = kaimal_wind_speed(
         covers_s,
         step,

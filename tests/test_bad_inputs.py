@@ -456,6 +456,17 @@ WIND_CSV_CASES = [
 ]
 
 
+def test_wind_series_too_long_to_generate_is_refused(tmp_path, monkeypatch, capsys):
+    """1000 Hz of turbulence over 1e4 s would be 2e8 points: refused before anything is built."""
+    data = load_preset_data("wind_turbine_rig")
+    data["load"]["model"] = "proportional"
+    data["operating"] = {"mode": "wind", "mean_torque_nm": 300.0, "wind_cutoff_hz": 1000.0}
+    data["solver"]["sample_rate_hz"] = 100.0
+    (tmp_path / "wind.toml").write_text(to_toml(data))
+    line = _main(["simulate", "wind.toml", "--out", "out", "--duration", "1e4"], tmp_path, monkeypatch, capsys)
+    assert "operating.wind_cutoff_hz" in line and "at most 2e+07" in line
+
+
 @pytest.mark.parametrize("text, fragment", [c[1:] for c in WIND_CSV_CASES], ids=[c[0] for c in WIND_CSV_CASES])
 def test_bad_wind_csv_is_refused(text, fragment, tmp_path, monkeypatch, capsys):
     """The series is read when the run is set up, before the solver: exit 2, nothing written."""
