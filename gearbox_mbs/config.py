@@ -34,6 +34,8 @@ GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
 SHAFT_NAMES = ("input", "intermediate", "output")
 # [lubricant] is not among them: it also serves `gearbox-mbs mesh` rating one stage on its own.
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
+# [model] kind: the multibody variant the dynamics commands build (docs/model.md, "Model kinds").
+MODEL_KINDS = ("lumped", "rigid3d", "flexible")
 
 # Bounds of physical magnitudes: wide enough for any real gearbox from a lab rig (gears of a few
 # grams, shafts with flexible couplings) to a multi-MW wind turbine (ring gears of tons, MN m
@@ -47,6 +49,10 @@ SHAFT_STIFFNESS_NM_RAD = (10.0, 1e11)
 SHAFT_DAMPING_NMS_RAD = 1e7
 BEARING_STIFFNESS_N_M = (1e4, 1e13)  # up to 1e4 x a mesh: a support made rigid on purpose
 BEARING_DAMPING_NS_M = 1e8
+# Tilt (rocking) stiffness and damping of a gear's bearings, the radial ranges times a bearing
+# spacing of 1 mm to 10 m squared: a single spherical bearing to a widely spaced pair.
+TILT_STIFFNESS_NM_RAD = (1e-2, 1e15)
+TILT_DAMPING_NMS_RAD = 1e10
 # Solver values shared with the command-line flags, so both refuse the same things.
 MAX_DURATION_S = 1e4
 MAX_TIME_STEP_S = 1e-2
@@ -255,6 +261,15 @@ class BearingConfig:
     axial_stiffness_n_m: float
     radial_damping_ns_m: float
     axial_damping_ns_m: float
+    tilt_stiffness_nm_rad: float | None = None  # None: from the bearing spacing (plant.bearing_tilt)
+    tilt_damping_nms_rad: float | None = None
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """[model]: which multibody variant the dynamics commands build (MODEL_KINDS)."""
+
+    kind: str = "lumped"
 
 
 @dataclass(frozen=True)
@@ -307,6 +322,7 @@ class GearboxConfig:
     lubricant: LubricantConfig | None = None
     wear: WearConfig | None = None
     solver: SolverConfig | None = None
+    model: ModelConfig = ModelConfig()
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -439,6 +455,9 @@ def parse_config(data: dict) -> GearboxConfig:
         friction_follows_load=lu.boolean("friction_follows_load", True),
     )
     lu.finish()
+    mo = root.table("model")
+    model = ModelConfig(kind=mo.choice("kind", "lumped", MODEL_KINDS))
+    mo.finish()
     has_dynamics = any(key in data for key in DYNAMICS_SECTIONS)
     driver = load = wear = solver = None
     shafts = bearings = ()
@@ -508,6 +527,10 @@ def parse_config(data: dict) -> GearboxConfig:
                     ),
                     radial_damping_ns_m=t.number("radial_damping_ns_m", 0.0, low=0.0, high=BEARING_DAMPING_NS_M),
                     axial_damping_ns_m=t.number("axial_damping_ns_m", 0.0, low=0.0, high=BEARING_DAMPING_NS_M),
+                    tilt_stiffness_nm_rad=t.optional(
+                        "tilt_stiffness_nm_rad", low=TILT_STIFFNESS_NM_RAD[0], high=TILT_STIFFNESS_NM_RAD[1]
+                    ),
+                    tilt_damping_nms_rad=t.optional("tilt_damping_nms_rad", low=0.0, high=TILT_DAMPING_NMS_RAD),
                 )
             )
             t.finish()
@@ -557,6 +580,7 @@ def parse_config(data: dict) -> GearboxConfig:
         lubricant,
         wear,
         solver,
+        model,
         source=copy.deepcopy(data),
     )
 

@@ -93,6 +93,14 @@ class GearboxTopology:
         return tuple(ccw[self.gear_shafts[drv]] for drv, _ in self.stage_gears)
 
     @property
+    def shaft_counterclockwise(self) -> tuple:
+        """Per shaft (input, intermediate, output), whether it turns counter-clockwise seen from +z."""
+        ccw = {1: True}
+        for a, b in self.stage_shafts.values():
+            ccw[b] = not ccw[a]
+        return tuple(ccw[k] for k in range(1, len(self.shaft_names) + 1))
+
+    @property
     def shaft_speed_coordinates(self) -> tuple:
         """Plant coordinate (index into the 18) whose speed is each shaft's speed (rad/s): the
         driver rotor, the intermediate shaft's driven gear, the load rotor."""
@@ -155,6 +163,11 @@ class GearBody:
     axial_stiffness_n_m: float
     radial_damping_ns_m: float
     axial_damping_ns_m: float
+    # Used by the 3D variants only (docs/model.md, "The rigid3d variant"): the inertia about a
+    # diameter through the centre (kg m^2) and the bearings' tilt stiffness and damping.
+    diametral_inertia_kg_m2: float = 0.0
+    tilt_stiffness_nm_rad: float = 0.0
+    tilt_damping_nms_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -274,6 +287,51 @@ def shaft_properties(diameter_m: float, length_m: float, density_kg_m3: float):
     return mass, mass * diameter_m**2 / 8.0
 
 
+def diametral_inertia(
+    mass_kg: float, polar_inertia_kg_m2: float, face_width_m: float, shaft_share_mass_kg=0.0, shaft=None
+) -> float:
+    """Inertia (kg m^2) of a gear on its shaft about a diameter through its centre.
+
+    The disc of mass `mass_kg` (kg) and polar inertia `polar_inertia_kg_m2` (kg m^2) and width
+    `face_width_m` (m): J_d = J_p / 2 + m b^2 / 12 (an annulus; the same relation for a
+    config-given mass and inertia). The shaft share `shaft_share_mass_kg` (kg) of a `shaft`
+    (a ShaftConfig with diameter_m and length_m, or None) is a solid cylinder of half the shaft's
+    length centred on the gear: m_s (3 (d/2)^2 + (L/2)^2) / 12."""
+    disc = 0.5 * polar_inertia_kg_m2 + mass_kg * face_width_m**2 / 12.0
+    if shaft is None or shaft.diameter_m is None:
+        return disc
+    return disc + shaft_share_mass_kg * (3.0 * (shaft.diameter_m / 2) ** 2 + (shaft.length_m / 2) ** 2) / 12.0
+
+
+def bearing_tilt(bearing, shaft, face_width_m: float):
+    """(tilt stiffness N m/rad, tilt damping N m s/rad) of a gear's bearings.
+
+    The config's values (`bearing`, a BearingConfig) when given; otherwise those of two equal
+    bearings a span L apart with the gear midway, whose radial stiffness and damping add up to
+    the gear's: k_tilt = k_r L^2 / 4, c_tilt = c_r L^2 / 4. L is the `shaft`'s length_mm (the
+    length between its bearings) or, for a shaft without one, twice the face width
+    `face_width_m` (m): bearings against the gear's faces."""
+    span = shaft.length_m if shaft is not None and shaft.length_m is not None else 2.0 * face_width_m
+    k = bearing.tilt_stiffness_nm_rad
+    c = bearing.tilt_damping_nms_rad
+    return (
+        bearing.radial_stiffness_n_m * span**2 / 4.0 if k is None else k,
+        bearing.radial_damping_ns_m * span**2 / 4.0 if c is None else c,
+    )
+
+
+def pitch_points(mesh) -> tuple:
+    """((x1, y1), (x2, y2)): where the mesh force acts in the bearing plane relative to the
+    driver's and the driven gear's centre (m): the operating pitch point, on the line of centres
+    at the working pitch radii r_w = r_b / cos(alpha_w). `mesh` is a Mesh."""
+    stage = mesh.stage_mesh.stage
+    cos_a = math.cos(stage.geometry.working_pressure_angle_rad)
+    phi = stage.line_of_centers_angle_rad
+    ec = (math.cos(phi), math.sin(phi))  # from the driver's centre to the driven gear's
+    r1, r2 = mesh.base_radius_1_m / cos_a, mesh.base_radius_2_m / cos_a
+    return (r1 * ec[0], r1 * ec[1]), (-r2 * ec[0], -r2 * ec[1])
+
+
 # Which lumped inertias each shaft joins (config [[shaft]] names), in the lumped model's order.
 SHAFT_ENDS = {"input": ("driver_rotor", "gear1"), "intermediate": ("gear2", "gear3"), "output": ("gear4", "load_rotor")}
 
@@ -350,9 +408,22 @@ def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
     ):
         m, j = disc_properties(gear, radius, stage.face_width_m, config.material.density_kg_m3, shares[gname])
         b = config.bearing(gname)
+        shaft = config.shaft(TOPOLOGY.shaft_names[TOPOLOGY.gear_shafts[len(gears)] - 1])
+        share_m, share_j = shares[gname]
+        j_d = diametral_inertia(m - share_m, j - share_j, stage.face_width_m, share_m, shaft)
+        k_tilt, c_tilt = bearing_tilt(b, shaft, stage.face_width_m)
         gears.append(
             GearBody(
-                gname, m, j, b.radial_stiffness_n_m, b.axial_stiffness_n_m, b.radial_damping_ns_m, b.axial_damping_ns_m
+                gname,
+                m,
+                j,
+                b.radial_stiffness_n_m,
+                b.axial_stiffness_n_m,
+                b.radial_damping_ns_m,
+                b.axial_damping_ns_m,
+                j_d,
+                k_tilt,
+                c_tilt,
             )
         )
     shafts = []

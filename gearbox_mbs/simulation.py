@@ -18,7 +18,7 @@ from . import analysis  # noqa: E402
 from .config import GearboxConfig, check_record_length, require_dynamics  # noqa: E402
 from .errors import ConfigError, SimulationFailed  # noqa: E402
 from .exudyn_import import exu  # noqa: E402
-from .exudyn_model import build_two_stage_gearbox, stored_states  # noqa: E402
+from .model_kinds import ModelOutputs, model_kind  # noqa: E402
 from .plant import DRIVER, LOAD, GearboxPlant, bearing_springs, dof, gearbox_plant  # noqa: E402
 
 RK4_STABILITY = 2.0 * math.sqrt(2.0)  # h * omega limit of classical RK4 on an undamped oscillator
@@ -45,6 +45,7 @@ class SimulationResult:
     plant: GearboxPlant = field(repr=False, default=None)
     failed: bool = False
     error: str | None = None
+    extra: dict = field(default_factory=dict)  # a variant's further coordinates, name -> (n, k)
 
 
 def natural_frequencies_hz(model) -> np.ndarray:
@@ -191,10 +192,12 @@ def simulate(
     plant=None,
 ) -> SimulationResult:
     """Run the gearbox of `config` (severity 0..1 overrides wear.severity; durations in s,
-    rates in Hz). `plant` replaces the plant built from config (for studies of variants).
+    rates in Hz) as the multibody variant config.model.kind (model_kinds). `plant` replaces the
+    plant built from config (for studies of variants).
     Raises ConfigError for bad input before anything runs and SimulationFailed (with .partial,
     a SimulationResult marked failed) when the solution diverges."""
     require_dynamics(config, "simulate")
+    kind = model_kind(config.model.kind)
     so = config.solver
     duration = so.duration_s if duration_s is None else duration_s
     fs = so.sample_rate_hz if sample_rate_hz is None else sample_rate_hz
@@ -206,10 +209,12 @@ def simulate(
         raise ConfigError(f"--time-step = {time_step_s}: allowed values > 0")
     requested = time_step_s if time_step_s is not None else so.time_step_s
     plant = gearbox_plant(config, severity) if plant is None else plant
-    model = build_two_stage_gearbox(plant, 1.0 / fs)
+    model = kind.build(plant, 1.0 / fs)
     freqs = natural_frequencies_hz(model)
-    limit = stability_limit_s(plant)
-    omega_max = stiffest_omega_rad_s(plant, freqs)
+    limit = rk4_stability_limit_s(np.linalg.eigvals(kind.linearized_system(plant)))
+    # Modes above the stored states' Nyquist frequency need only be stable (ModelKind).
+    band = freqs if kind.accuracy_all_modes else freqs[freqs <= 0.5 * OVERSAMPLING * fs]
+    omega_max = stiffest_omega_rad_s(plant, band)
     h = choose_time_step(limit, fs, requested, so.step_safety_factor, so.accuracy_h_omega, omega_max)
     end = max(so.settle_time_s, EDGE_SAMPLES / fs) + duration + EDGE_SAMPLES / fs
     check_run_size(h, end, omega_max, requested is not None)
@@ -220,7 +225,7 @@ def simulate(
     ti.numberOfSteps, ti.endTime, ti.verboseMode = n_steps, n_steps * h, 0
     # Four mesh evaluations per step instead of five: the output accelerations are computed
     # afterwards from the stored states (output_accelerations), not once every step.
-    ti.explicit.computeEndOfStepAccelerations = False
+    ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
     ss.solution.file.write = False
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
@@ -239,17 +244,18 @@ def simulate(
     wall = time.perf_counter() - t0
     watch.finish()
 
-    t, q, v = stored_states(model)
-    if watch.failure is None and not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+    out = kind.outputs(model)
+    if watch.failure is None and not (np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.v))):
         watch.failure = watch.explain("the solution became NaN or infinite")
     # The output starts EDGE_SAMPLES in at the earliest, past the decimation filter's start edge.
     start = max(so.settle_time_s, EDGE_SAMPLES / fs)
     window = (start - 0.25 / fs, start + duration + 0.25 / fs)
     if watch.failure is None:
-        result = _result(plant, t, q, v, fs, window, wall, limit, freqs)
+        result = _result(plant, out, fs, window, wall, limit, freqs)
     else:
-        result = _partial_result(plant, t, q, v, wall, window[0])
+        result = _partial_result(plant, out, wall, window[0])
     result.summary["time_step_s"] = h
+    result.summary["model"] = {"kind": kind.name, "coordinates": int(model.mbs.systemData.GetODE2Coordinates().size)}
     if watch.failure is not None:
         result.failed, result.error = True, watch.failure
         result.summary.update(status="failed", error=watch.failure)
@@ -301,6 +307,7 @@ class _Watch:
         w_sync = plant.motor.synchronous_speed_rad_s
         self.speed_limit = 3.0 * max(w_sync, float(np.max(plant.speeds_rad_s)))
         self.index = np.asarray(model.exudyn_index, dtype=int)
+        self.sign = getattr(model, "exudyn_sign", None)
         self.speed_plant = [DRIVER, LOAD, dof(1, "t"), dof(3, "t")]
         self.mass = np.asarray(plant.mass_vector, dtype=float)
         self.v0 = np.asarray(plant.speeds_rad_s, dtype=float)
@@ -314,6 +321,8 @@ class _Watch:
         self.next_check += min(self.CHECK_EVERY, self.calls)
         self.last_time = t
         v = np.asarray(mbs.systemData.GetODE2Coordinates_t())[self.index]
+        if self.sign is not None:
+            v = v * self.sign
         if not np.all(np.isfinite(v)):
             self.failure = self.explain("the solution became NaN or infinite")
             return False
@@ -411,11 +420,26 @@ def mesh_signals(plant: GearboxPlant, q, v) -> list:
     return out
 
 
-def power_balance(plant: GearboxPlant, t, q, v, meshes, driver_torque, load_torque):
+def power_balance(
+    plant: GearboxPlant,
+    t,
+    q,
+    v,
+    meshes,
+    driver_torque,
+    load_torque,
+    mesh_v=None,
+    kinetic_energy_j=None,
+    extra_stored_j=None,
+    extra_loss_w=None,
+):
     """Mean powers (W) over the window and the relative energy-balance error.
 
     t (n,) s; q, v (n, 18) plant coordinates; meshes: MeshSignals per mesh (`mesh_signals`);
-    driver_torque, load_torque (n,) N m.
+    driver_torque, load_torque (n,) N m. A variant beyond the lumped model (ModelOutputs) gives
+    `mesh_v` (n, 18), the velocities its meshes see (default v), `kinetic_energy_j` (n,) J
+    (default 1/2 m v^2 of the plant masses), and `extra_stored_j` (n,) J, `extra_loss_w` (n,) W
+    of its further elements (tilt springs and dampers), the loss counted with the bearings.
 
     driver in = load out + friction + mesh damping + bearing/shaft damping + change of stored
     (kinetic + elastic) energy. The mesh elastic energy is taken as N TE / 2 (exact without
@@ -427,10 +451,13 @@ def power_balance(plant: GearboxPlant, t, q, v, meshes, driver_torque, load_torq
     p_out = load_torque * v[:, LOAD]
     p_fric = np.zeros_like(p_in)
     p_mesh_damp = np.zeros_like(p_in)
-    stored = 0.5 * (v * v) @ m
+    stored = 0.5 * (v * v) @ m if kinetic_energy_j is None else kinetic_energy_j.copy()
+    if extra_stored_j is not None:
+        stored += extra_stored_j
+    vm = v if mesh_v is None else mesh_v
     for mesh, sig in zip(plant.meshes, meshes):
         power = mesh.kinematics.mesh_power(
-            v[:, list(mesh.coordinates)].T,
+            vm[:, list(mesh.coordinates)].T,
             sig.normal_force_n,
             sig.friction_force_n,
             sig.friction_torque_1_nm,
@@ -439,7 +466,7 @@ def power_balance(plant: GearboxPlant, t, q, v, meshes, driver_torque, load_torq
         p_fric += power.friction_loss_w
         p_mesh_damp += sig.damping_force_n * sig.te_rate_m_s
         stored += 0.5 * (sig.normal_force_n - sig.damping_force_n) * sig.te_m
-    p_bear = np.zeros_like(p_in)
+    p_bear = np.zeros_like(p_in) if extra_loss_w is None else extra_loss_w.copy()
     for j, k, c in bearing_springs(plant):
         p_bear += c * v[:, j] ** 2
         stored += 0.5 * k * q[:, j] ** 2
@@ -496,14 +523,16 @@ def output_accelerations(plant: GearboxPlant, q, v, meshes, driver_torque_nm, lo
     return f / plant.mass_vector
 
 
-def sensor_signals(plant: GearboxPlant, q, v, meshes=None):
+def sensor_signals(plant: GearboxPlant, q, v, meshes=None, accelerations=None):
     """The named sensors (see README) from plant coordinate arrays q, v (n, 18); the
-    accelerations from `output_accelerations`."""
+    accelerations (n, 18) those given (a variant that stores them) or `output_accelerations`."""
     topo = plant.topology
     meshes = mesh_signals(plant, q, v) if meshes is None else meshes
     driver_torque = np.array([plant.motor.torque(w) for w in v[:, DRIVER].tolist()])
     load_torque = np.array([plant.load.torque(w) for w in v[:, LOAD].tolist()])
-    a = output_accelerations(plant, q, v, meshes, driver_torque, load_torque)
+    a = accelerations
+    if a is None:
+        a = output_accelerations(plant, q, v, meshes, driver_torque, load_torque)
     signals = {name: a[:, dof(i, "y")] for i, name in enumerate(topo.vibration_sensors)}
     for stage, sig in zip(topo.stages, meshes):
         signals[topo.te_sensor(stage)] = sig.te_m
@@ -515,15 +544,17 @@ def sensor_signals(plant: GearboxPlant, q, v, meshes=None):
     return signals
 
 
-def _partial_result(plant, t, q, v, wall, settle_s):
+def _partial_result(plant, out: ModelOutputs, wall, settle_s):
     """What a diverged run computed: the stored states after settling (all of them if it
     diverged while settling) as signals, no spectra or balances."""
+    t, q, v = out.t, out.q, out.v
     good = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1)
     if np.any(good & (t >= settle_s)):
         good &= t >= settle_s
-    t, q, v = t[good], q[good], v[good]
+    out = out.select(good)
+    t, q, v = out.t, out.q, out.v
     with np.errstate(all="ignore"):
-        signals = sensor_signals(plant, q, v) if len(t) else {}
+        signals = _signals(plant, out) if len(t) else {}
     summary = {
         "status": "failed",
         "sensors": list(signals),
@@ -531,23 +562,42 @@ def _partial_result(plant, t, q, v, wall, settle_s):
         "wall_time_s": wall,
         "note": "partial run: states until the divergence, not decimated",
     }
-    return SimulationResult(t, signals, q, v, summary, plant)
+    return SimulationResult(t, signals, q, v, summary, plant, extra=dict(out.extra))
 
 
-def _result(plant, t, q, v, fs, window, wall, limit, freqs):
+def _signals(plant, out: ModelOutputs, meshes=None):
+    """The named sensors of ModelOutputs `out` (`sensor_signals` on its mesh-point states)."""
+    meshes = mesh_signals(plant, out.mesh_q, out.mesh_v) if meshes is None else meshes
+    return sensor_signals(plant, out.q, out.v, meshes, out.accelerations)
+
+
+def _result(plant, out: ModelOutputs, fs, window, wall, limit, freqs):
     """Signals at the output rate fs, decimated from states stored OVERSAMPLING times faster over
     the whole run and then cut to `window` (s, s); powers and energies from the stored rate."""
-    meshes = mesh_signals(plant, q, v)
-    full = sensor_signals(plant, q, v, meshes)
+    t, q, v = out.t, out.q, out.v
+    meshes = mesh_signals(plant, out.mesh_q, out.mesh_v)
+    full = _signals(plant, out, meshes)
     w = (t >= window[0]) & (t <= window[1])
+    ow = out.select(w)
     power = power_balance(
-        plant, t[w], q[w], v[w], [m.select(w) for m in meshes], full["driver_torque_nm"][w], full["load_torque_nm"][w]
+        plant,
+        t[w],
+        q[w],
+        v[w],
+        [m.select(w) for m in meshes],
+        full["driver_torque_nm"][w],
+        full["load_torque_nm"][w],
+        mesh_v=ow.mesh_v,
+        kinetic_energy_j=ow.kinetic_energy_j,
+        extra_stored_j=ow.extra_stored_j,
+        extra_loss_w=ow.extra_loss_w,
     )
     signals = {k: analysis.anti_alias_decimate(x, OVERSAMPLING) for k, x in full.items()}
     t, q, v = t[::OVERSAMPLING], q[::OVERSAMPLING], v[::OVERSAMPLING]
     keep = (t >= window[0]) & (t <= window[1])
     signals = {k: x[keep] for k, x in signals.items()}
     t, q, v = t[keep], q[keep], v[keep]
+    extra = {k: x[::OVERSAMPLING][keep] for k, x in out.extra.items()}
     summary = summarize(plant, t, signals, v, power, fs)
     summary.update(
         wall_time_s=wall,
@@ -556,7 +606,7 @@ def _result(plant, t, q, v, fs, window, wall, limit, freqs):
         solved_time_s=float(t[-1]),
         real_time_factor=float(t[-1]) / wall if wall > 0 else None,
     )
-    return SimulationResult(t, signals, q, v, summary, plant)
+    return SimulationResult(t, signals, q, v, summary, plant, extra=extra)
 
 
 def summarize(plant, t, signals, v, power, fs):

@@ -43,6 +43,7 @@ from pathlib import Path
 from . import __version__
 from .config import SWEEP_DURATION_S, SWEEP_SEVERITIES, load_config, to_toml
 from .errors import ConfigError
+from .model_kinds import model_kind
 from .output_dirs import (
     child_dir,
     clean_leftovers,
@@ -286,20 +287,25 @@ def read_sweep_csv(path):
         return list(csv.DictReader(fh))
 
 
-def sweep_settings(base_source: dict, common: dict, base_wear_model: str) -> dict:
+def sweep_settings(base_source: dict, common: dict, base_wear_model: str, base_model_kind: str = "lumped") -> dict:
     """What every stored case depends on besides its own overrides: the SHA-256 of the resolved
-    base config (TOML text), the recorded duration (s) and the wear model."""
+    base config (TOML text), the recorded duration (s), the wear model and the model kind."""
     return {
         "config_sha256": hashlib.sha256(to_toml(base_source).encode()).hexdigest(),
         "solver.duration_s": common["solver.duration_s"],
         "wear.model": common.get("wear.model", base_wear_model),
+        "model.kind": common.get("model.kind", base_model_kind),
     }
+
+
+# Settings an older manifest lacks, and what its cases were made with.
+SETTINGS_BEFORE_RECORDED = {"model.kind": "lumped"}
 
 
 def settings_difference(stored: dict, current: dict) -> str | None:
     """One line naming the first setting in which `stored` (a manifest's) and `current` differ, or None."""
     for key, value in current.items():
-        old = stored.get(key)
+        old = stored.get(key, SETTINGS_BEFORE_RECORDED.get(key))
         if old == value:
             continue
         if key == "config_sha256":
@@ -335,6 +341,7 @@ def run_sweep(
     severities=None,
     params=(),
     wear_model=None,
+    model=None,
     duration_s=None,
     jobs=None,
     executor="process",
@@ -361,6 +368,11 @@ def run_sweep(
     common = {}
     if wear_model is not None:
         common["wear.model"] = wear_model
+    if model is not None:
+        common["model.kind"] = model
+        model_kind(model, "--model")
+    else:
+        model_kind(base.model.kind)
     common["solver.duration_s"] = duration_s if duration_s is not None else SWEEP_DURATION_S
     if not common["solver.duration_s"] > 0:
         raise ConfigError(f"--duration {common['solver.duration_s']:g}: allowed values > 0 s")
@@ -370,7 +382,7 @@ def run_sweep(
     out = Path(out)
     names = [child_dir(out, case_name(i, over)).name for i, over in enumerate(cases)]
     state = prepare_output_dir("--out", out, "sweep")
-    settings = sweep_settings(base.source, common, base.wear.model)
+    settings = sweep_settings(base.source, common, base.wear.model, base.model.kind)
     stored = None
     if resume and state == "ours":
         stored = _read_manifest(out)

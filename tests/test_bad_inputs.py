@@ -23,6 +23,7 @@ from gearbox_mbs.config import (
     to_toml,
 )
 from gearbox_mbs.errors import SimulationFailed
+from gearbox_mbs.exudyn_model import build_two_stage_gearbox
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.reference import ReferenceModel
 from tests.cli_runner import run_cli
@@ -497,7 +498,7 @@ def test_default_step_unchanged_by_the_damped_limit():
     # README, [solver]: 1.25e-5 s on the default preset, set by accuracy_h_omega, not stability.
     config = load_config()
     plant = gearbox_plant(config)
-    model = simulation.build_two_stage_gearbox(plant, 1e-4)
+    model = build_two_stage_gearbox(plant, 1e-4)
     omega = simulation.stiffest_omega_rad_s(plant, simulation.natural_frequencies_hz(model))
     limit = simulation.stability_limit_s(plant)
     so = config.solver

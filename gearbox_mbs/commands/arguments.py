@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import re
 
-from ..config import MAX_DURATION_S, check_number
+from ..config import MAX_DURATION_S, MODEL_KINDS, check_number
 from ..errors import ConfigError
 
 
@@ -23,6 +23,25 @@ class Parser(argparse.ArgumentParser):
 def config_args(p):
     p.add_argument("config", nargs="?", help="TOML config file (default: the preset)")
     p.add_argument("--preset", help="built-in preset name (default: wind_turbine_rig)")
+
+
+def model_args(p):
+    """--model KIND on a dynamics command: replaces [model] kind (model_kinds.model_kind says
+    whether this version builds it)."""
+    p.add_argument(
+        "--model",
+        choices=MODEL_KINDS,
+        help="multibody variant: lumped (18 DoF, default), rigid3d (3D rigid gears with tilting bearings), "
+        "flexible; replaces [model] kind",
+    )
+
+
+def checked_model_kind(config, args):
+    """The ModelKind of `config` (after --model replaced its [model] kind), refused as bad input
+    naming --model or model.kind when this version has no builder for it."""
+    from ..model_kinds import model_kind
+
+    return model_kind(config.model.kind, "--model" if getattr(args, "model", None) else "model.kind")
 
 
 MAX_JOBS = 256  # far more workers than any one machine's cores; a larger number is a typing error

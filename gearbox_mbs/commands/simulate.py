@@ -8,7 +8,7 @@ from ..config import MAX_TIME_STEP_S, SAMPLE_RATE_HZ, load_config
 from ..errors import SimulationFailed
 from ..output_dirs import prepare_output_dir
 from ..run_files import write_run_directory
-from .arguments import config_args, duration, number, severity
+from .arguments import checked_model_kind, config_args, duration, model_args, number, severity
 
 WEAR_MODELS = ("none", "seed", "archard")
 
@@ -16,6 +16,7 @@ WEAR_MODELS = ("none", "seed", "archard")
 def add_parser(sub):
     p = sub.add_parser("simulate", help="simulate the gearbox and write a run directory")
     config_args(p)
+    model_args(p)
     p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
     p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
     p.add_argument("--duration", type=duration, help="simulated time after settling (s), at most 1e4")
@@ -46,6 +47,7 @@ def run_overrides(args):
         ("duration", "solver.duration_s"),
         ("sample_rate", "solver.sample_rate_hz"),
         ("time_step", "solver.time_step_s"),
+        ("model", "model.kind"),
     ):
         value = getattr(args, flag, None)
         if value is not None:
@@ -57,6 +59,7 @@ def run(args) -> int:
     from ..simulation import simulate
 
     config = load_config(args.config, args.preset, run_overrides(args))
+    checked_model_kind(config, args)
     prepare_output_dir("--out", args.out, "run")  # refuse a bad --out before the simulation
     try:
         result = simulate(config, progress=not args.quiet)

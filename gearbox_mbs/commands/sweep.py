@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from ..config import MAX_DURATION_S, SWEEP_DURATION_S
 from ..sweep import parse_params, run_sweep
-from .arguments import MAX_JOBS, config_args, duration, number, severity_list
+from .arguments import MAX_JOBS, config_args, duration, model_args, number, severity_list
 from .simulate import WEAR_MODELS
 
 
 def add_parser(sub):
     p = sub.add_parser("sweep", help="sweep wear severity (or any config key) and extract features")
     config_args(p)
+    model_args(p)
     p.add_argument("--severities", type=severity_list, help="comma-separated severities in [0, 1], e.g. 0,0.02,0.05")
     p.add_argument(
         "--param",
@@ -59,6 +60,7 @@ def run(args) -> int:
         severities=args.severities,
         params=params,
         wear_model=args.wear_model,
+        model=args.model,
         duration_s=args.duration,
         jobs=args.jobs,
         executor=args.executor,

@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 
 from ..config import MAX_DURATION_S, VALIDATE_DURATION_S, VALIDATE_SEVERITY, VALIDATE_TOLERANCE, load_config
+from ..errors import ConfigError
 from ..validation import compare
-from .arguments import config_args, duration, number, severity
+from .arguments import config_args, duration, model_args, number, severity
 
 
 def add_parser(sub):
     p = sub.add_parser("validate", help="compare the Exudyn model with the 18-DoF reference")
     config_args(p)
+    model_args(p)
     p.add_argument(
         "--severity", type=severity, default=None, help=f"wear severity, 0..1 (default {VALIDATE_SEVERITY:g})"
     )
@@ -38,7 +40,15 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    config = load_config(args.config, args.preset)
+    config = load_config(args.config, args.preset, {"model.kind": args.model} if args.model else None)
+    if config.model.kind != "lumped":
+        # The 18-DoF reference is the lumped model written out by hand; a 3D variant has no
+        # independent twin (its checks: tests/test_rigid3d.py, docs/checks.md).
+        flag = "--model" if args.model else "model.kind"
+        raise ConfigError(
+            f"{flag} = {config.model.kind!r}: validate compares the lumped model with its 18-DoF reference; "
+            "allowed lumped"
+        )
     severity = VALIDATE_SEVERITY if args.severity is None else args.severity
     out = compare(
         config,

@@ -1,0 +1,143 @@
+"""The multibody variants behind `[model] kind` (and `--model`): what each one builds, what its
+linearized system is, and how its stored states become the plant's 18 coordinates.
+
+`simulation.simulate` runs any kind through `model_kind(name)`; a variant adds itself to
+`KINDS` with a ModelKind whose functions import its builder lazily (so that config and
+command-line code can check a kind without importing Exudyn). A kind of MODEL_KINDS without an
+entry here is refused as bad input (exit 2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import MODEL_KINDS
+from .errors import ConfigError
+
+
+@dataclass
+class ModelOutputs:
+    """A run's stored states in plant terms, on the sensor grid `t` (n,) s.
+
+    `q`, `v` (n, 18): plant coordinates of the gear centres and rotors and their rates;
+    `mesh_q`, `mesh_v` (n, 18): the same with each gear's x, y, z at the point its mesh force
+    acts (what the mesh closure sees; equal to q, v for the lumped model); `accelerations`
+    (n, 18) or None (then simulation.output_accelerations computes them from the lumped forces);
+    `kinetic_energy_j` (n,) or None (then 1/2 m v^2 of the diagonal plant masses);
+    `extra_stored_j`, `extra_loss_w` (n,) or None: stored energy and dissipated power of the
+    variant's elements beyond the lumped bearings and shafts; `extra`: further coordinates kept
+    in the result, name (with unit) -> (n, k) array."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    mesh_q: np.ndarray
+    mesh_v: np.ndarray
+    accelerations: np.ndarray | None = None
+    kinetic_energy_j: np.ndarray | None = None
+    extra_stored_j: np.ndarray | None = None
+    extra_loss_w: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+    def select(self, mask) -> ModelOutputs:
+        """The same outputs at the samples `mask` selects (boolean or index array)."""
+        pick = {k: (None if x is None else x[mask]) for k, x in vars(self).items() if k != "extra"}
+        return ModelOutputs(**pick, extra={k: x[mask] for k, x in self.extra.items()})
+
+
+@dataclass(frozen=True)
+class ModelKind:
+    """One variant. `build(plant, output_period_s)` -> a built model with `mbs`, `plant`,
+    `exudyn_index` (18,) and optionally `exudyn_sign` (18,) (plant = sign x Exudyn);
+    `linearized_system(plant)` -> first-order matrix (2n, 2n) (1/s, 1/s^2) at the operating
+    point, meshes at their largest stiffness; `outputs(model)` -> ModelOutputs;
+    `end_of_step_accelerations`: whether the solver must store accelerations (outputs reads
+    them); `accuracy_all_modes`: the step's accuracy bound applies to every mode (True) or to
+    the modes the stored states resolve, below their Nyquist frequency (False: a stiff mode
+    above it only has to be stable, docs/model.md, "The rigid3d variant")."""
+
+    name: str
+    build: Callable
+    linearized_system: Callable
+    outputs: Callable
+    end_of_step_accelerations: bool = False
+    accuracy_all_modes: bool = True
+
+
+def _lumped_build(plant, output_period_s):
+    from .exudyn_model import build_two_stage_gearbox
+
+    return build_two_stage_gearbox(plant, output_period_s)
+
+
+def _lumped_linearized(plant):
+    from .simulation import linearized_system_matrix
+
+    return linearized_system_matrix(plant)
+
+
+def _lumped_outputs(model):
+    from .exudyn_model import stored_states
+
+    t, q, v = stored_states(model)
+    return ModelOutputs(t, q, v, q, v)
+
+
+def _rigid3d_build(plant, output_period_s):
+    from .gearbox_rigid3d import build_rigid3d_gearbox
+
+    return build_rigid3d_gearbox(plant, output_period_s)
+
+
+def _rigid3d_linearized(plant):
+    from .gearbox_rigid3d import linearized_system_matrix
+
+    return linearized_system_matrix(plant)
+
+
+def _rigid3d_outputs(model):
+    from .gearbox_rigid3d import kinetic_energy_j, mesh_point_states, tilt_energy_terms
+
+    states = model.stored_states()
+    mesh_q, mesh_v = mesh_point_states(model, states)
+    stored, loss = tilt_energy_terms(model, states)
+    return ModelOutputs(
+        states.t,
+        states.q,
+        states.v,
+        mesh_q,
+        mesh_v,
+        states.a,
+        kinetic_energy_j(model, states),
+        stored,
+        loss,
+        {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
+    )
+
+
+KINDS = {
+    "lumped": ModelKind("lumped", _lumped_build, _lumped_linearized, _lumped_outputs),
+    "rigid3d": ModelKind(
+        "rigid3d",
+        _rigid3d_build,
+        _rigid3d_linearized,
+        _rigid3d_outputs,
+        end_of_step_accelerations=True,
+        accuracy_all_modes=False,
+    ),
+}
+
+
+def model_kind(name: str, key: str = "model.kind") -> ModelKind:
+    """The ModelKind `name`; ConfigError naming `key` (the config key or flag that chose it)
+    when it is not a kind or its builder is not part of this build."""
+    if name not in MODEL_KINDS:
+        raise ConfigError(f"{key} = {name!r}: allowed one of {', '.join(MODEL_KINDS)}")
+    if name not in KINDS:
+        raise ConfigError(
+            f"{key} = {name!r}: this kind's builder is not part of this version; allowed {', '.join(KINDS)}"
+        )
+    return KINDS[name]
