@@ -370,15 +370,16 @@ def run_sweep(
         common["wear.model"] = wear_model
     if model is not None:
         common["model.kind"] = model
-        model_kind(model, "--model")
-    else:
-        model_kind(base.model.kind)
     common["solver.duration_s"] = duration_s if duration_s is not None else SWEEP_DURATION_S
     if not common["solver.duration_s"] > 0:
         raise ConfigError(f"--duration {common['solver.duration_s']:g}: allowed values > 0 s")
     cases = sweep_cases(severities, params)
     # every case's config is checked before the sweep starts
-    costs = [case_cost(load_config(config, preset, {**common, **over})) for over in cases]
+    case_configs = [load_config(config, preset, {**common, **over}) for over in cases]
+    for over, case_config in zip(cases, case_configs):
+        chosen_by = "--model" if model is not None else "--param model.kind" if "model.kind" in over else "model.kind"
+        model_kind(case_config.model.kind, chosen_by)  # a kind this version cannot build
+    costs = [case_cost(c) for c in case_configs]
     out = Path(out)
     names = [child_dir(out, case_name(i, over)).name for i, over in enumerate(cases)]
     state = prepare_output_dir("--out", out, "sweep")

@@ -229,3 +229,27 @@ def test_simulate_model_rigid3d_through_the_cli(tmp_path):
     assert "rigid3d" in (out / "config.toml").read_text()
     with np.load(out / "result.npz") as data:
         assert data["tilt_rad"].shape == (len(data["t"]), 8)
+
+
+def test_sweep_passes_the_model_kind_to_every_case(tmp_path):
+    out = tmp_path / "sweep"
+    proc = run_cli(
+        "sweep",
+        "--model",
+        "rigid3d",
+        "--severities",
+        "0,0.1",
+        "--param",
+        "solver.settle_time_s=0.01",
+        "--duration",
+        "0.01",
+        "--jobs",
+        "1",
+        "--out",
+        out,
+        "--quiet",
+    )
+    assert proc.returncode == 0, proc.stderr
+    summaries = [json.loads(p.read_text()) for p in sorted(out.glob("*/summary.json"))]
+    assert len(summaries) == 2
+    assert all(s["model"] == {"kind": "rigid3d", "coordinates": 26} for s in summaries)
