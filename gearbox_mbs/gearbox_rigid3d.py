@@ -64,11 +64,10 @@ from .rigid3d_coordinates import GearFrame, adapted_force_function, mesh_point_c
 # Exudyn coordinate of a gear node that carries each plant axis: (x, y, z) = (Y, Z, X), theta = psi0.
 PLANT_AXIS_COORDINATE = {"x": 1, "y": 2, "z": 0, "t": 3}
 TILT_COORDINATES = (4, 5)
-STATE_OUTPUTS = (
-    ("q", exu.OutputVariableType.Coordinates),
-    ("v", exu.OutputVariableType.Coordinates_t),
-    ("a", exu.OutputVariableType.Coordinates_tt),
-)
+# Positions and velocities only, as for the lumped model: a gear centre's acceleration is its
+# force over its mass (the node is the centre of mass), computed afterwards from the stored
+# states (simulation.output_accelerations), so the solver skips its end-of-step evaluation.
+STATE_OUTPUTS = (("q", exu.OutputVariableType.Coordinates), ("v", exu.OutputVariableType.Coordinates_t))
 
 
 def gear_frames(plant: GearboxPlant) -> list:
@@ -99,15 +98,14 @@ def node_coordinates(plant_values, gear: int, spin_sign: float) -> list:
 
 @dataclass
 class Rigid3dStates:
-    """Stored states on the sensor grid: `t` (n,) s; `q`, `v`, `a` (n, 18) the plant coordinates
-    of the gear centres and rotors and their rates (m, rad, /s, /s^2); `node_q`, `node_v`
+    """Stored states on the sensor grid: `t` (n,) s; `q`, `v` (n, 18) the plant coordinates of
+    the gear centres and rotors and their rates (m, rad, m/s, rad/s); `node_q`, `node_v`
     (n_gears, 6, n) the gear nodes' coordinates and velocities; `tilt`, `tilt_rate` (n, 2 n_gears):
     per gear the tilt about plant x and y (rad) and its rate (rad/s)."""
 
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
-    a: np.ndarray
     node_q: np.ndarray
     node_v: np.ndarray
     tilt: np.ndarray
@@ -153,14 +151,14 @@ class Rigid3dGearbox:
                 for axis, k in PLANT_AXIS_COORDINATE.items():
                     plant[var][:, dof(i, axis)] = data[k] * (sign if axis == "t" else 1.0)
         for name, index in (("driver", DRIVER), ("load", LOAD)):
-            for var, _ in STATE_OUTPUTS[:2]:
+            for var, _ in STATE_OUTPUTS:
                 plant[var][:, index] = mbs.GetSensorStoredData(s[f"{name}_{var}"])[:, 1]
         tilt = np.zeros((len(t), 2 * n_gears))
         rate = np.zeros_like(tilt)
         for i in range(n_gears):
             tilt[:, 2 * i], tilt[:, 2 * i + 1] = tilt_vector(node["q"][i])
             rate[:, 2 * i], rate[:, 2 * i + 1] = tilt_rate(node["q"][i], node["v"][i])
-        return Rigid3dStates(t, plant["q"], plant["v"], plant["a"], node["q"], node["v"], tilt, rate)
+        return Rigid3dStates(t, plant["q"], plant["v"], node["q"], node["v"], tilt, rate)
 
 
 class Rigid3dBuilder:
@@ -331,7 +329,7 @@ class Rigid3dBuilder:
                         SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=out)
                     )
             for name, index in (("driver", DRIVER), ("load", LOAD)):
-                for var, out in STATE_OUTPUTS[:2]:
+                for var, out in STATE_OUTPUTS:
                     sensors[f"{name}_{var}"] = mbs.AddSensor(
                         SensorNode(nodeNumber=self.rotor_nodes[index], storeInternal=True, outputVariableType=out)
                     )

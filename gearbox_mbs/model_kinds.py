@@ -25,7 +25,9 @@ class ModelOutputs:
     `q`, `v` (n, 18): plant coordinates of the gear centres and rotors and their rates;
     `mesh_q`, `mesh_v` (n, 18): the same with each gear's x, y, z at the point its mesh force
     acts (what the mesh closure sees; equal to q, v for the lumped model); `accelerations`
-    (n, 18) or None (then simulation.output_accelerations computes them from the lumped forces);
+    (n, 18) or None (then simulation.output_accelerations computes them from the lumped forces:
+    for the gear centres' translations, the sensors, exact in any variant whose gear node is the
+    gear's centre of mass, m a = F with the bearings' and the mesh closure's forces);
     `kinetic_energy_j` (n,) or None (then 1/2 m v^2 of the diagonal plant masses);
     `extra_stored_j`, `extra_loss_w` (n,) or None: stored energy and dissipated power of the
     variant's elements beyond the lumped bearings and shafts; `extra`: further coordinates kept
@@ -110,7 +112,7 @@ def _rigid3d_outputs(model):
         states.v,
         mesh_q,
         mesh_v,
-        states.a,
+        None,  # the gear centres' accelerations are the lumped model's force over mass
         kinetic_energy_j(model, states),
         stored,
         loss,
@@ -125,7 +127,6 @@ KINDS = {
         _rigid3d_build,
         _rigid3d_linearized,
         _rigid3d_outputs,
-        end_of_step_accelerations=True,
         accuracy_all_modes=False,
     ),
 }

@@ -90,26 +90,44 @@ def adapted_force_function(closure, frames) -> callable:
     6 n plain floats, the nodes' coordinates and velocities in that order. Equal to
     `node_forces` of `mesh_point_coordinates` written out on plain floats: it runs four times
     per time step."""
-    consts = [(f.spin_sign, f.pitch_point_m[0], f.pitch_point_m[1], f.axial_offset_m) for f in frames]
+    consts = [
+        (6 * k, f.spin_sign, f.pitch_point_m[0], f.pitch_point_m[1], f.axial_offset_m) for k, f in enumerate(frames)
+    ]
+    n = len(frames)
     cos, sin = math.cos, math.sin
 
     def forces(q, v):
-        qc, vc, trig = [], [], []
-        for k, (sign, rx, ry, a) in enumerate(consts):
-            x, y, z, p0, p1, p2 = q[6 * k : 6 * k + 6]
-            vx, vy, vz, w0, w1, w2 = v[6 * k : 6 * k + 6]
+        qc, vc, trig = [0.0] * (4 * n), [0.0] * (4 * n), []
+        i = 0
+        for j, sign, rx, ry, a in consts:
+            p0, p1, p2, w0 = q[j + 3], q[j + 4], q[j + 5], v[j + 3]
             c, s = cos(p0), sin(p0)
             fy, fz = c * p1 - s * p2, s * p1 + c * p2
-            dfy, dfz = c * w1 - s * w2 - w0 * fz, s * w1 + c * w2 + w0 * fy
-            qc += (y + a * fz, z - a * fy, sign * p0, x + fy * ry - fz * rx)
-            vc += (vy + a * dfz, vz - a * dfy, sign * w0, vx + dfy * ry - dfz * rx)
+            dfy = c * v[j + 4] - s * v[j + 5] - w0 * fz
+            dfz = s * v[j + 4] + c * v[j + 5] + w0 * fy
+            qc[i], qc[i + 1], qc[i + 2], qc[i + 3] = (
+                q[j + 1] + a * fz,
+                q[j + 2] - a * fy,
+                sign * p0,
+                q[j] + fy * ry - fz * rx,
+            )
+            vc[i], vc[i + 1], vc[i + 2], vc[i + 3] = (
+                v[j + 1] + a * dfz,
+                v[j + 2] - a * dfy,
+                sign * w0,
+                v[j] + dfy * ry - dfz * rx,
+            )
             trig.append((c, s, fy, fz))
+            i += 4
         f = closure(qc, vc)
-        out = []
-        for k, ((sign, rx, ry, a), (c, s, fy, fz)) in enumerate(zip(consts, trig)):
-            fx_, fy_, tq, fz_ = f[4 * k : 4 * k + 4]
+        out = [0.0] * (6 * n)
+        i = 0
+        for (j, sign, rx, ry, a), (c, s, fy, fz) in zip(consts, trig):
+            fx_, fy_, tq, fz_ = f[i], f[i + 1], f[i + 2], f[i + 3]
             m_y, m_z = ry * fz_ - a * fy_, a * fx_ - rx * fz_
-            out += (fz_, fx_, fy_, sign * tq - fz * m_y + fy * m_z, c * m_y + s * m_z, -s * m_y + c * m_z)
+            out[j], out[j + 1], out[j + 2] = fz_, fx_, fy_
+            out[j + 3], out[j + 4], out[j + 5] = sign * tq - fz * m_y + fy * m_z, c * m_y + s * m_z, c * m_z - s * m_y
+            i += 4
         return out
 
     return forces

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 from cli_runner import run_cli
+from exudyn.itemInterface import SensorNode
 from exudyn.solver import ComputeLinearizedSystem
 
 from gearbox_mbs.config import load_config
@@ -22,6 +23,7 @@ from gearbox_mbs.gearbox_rigid3d import (
     gear_frames,
     kinetic_energy_j,
     linearized_matrices,
+    mesh_point_states,
 )
 from gearbox_mbs.plant import gearbox_plant, pitch_points
 from gearbox_mbs.rigid3d_coordinates import (
@@ -30,7 +32,7 @@ from gearbox_mbs.rigid3d_coordinates import (
     mesh_point_coordinates,
     node_forces,
 )
-from gearbox_mbs.simulation import simulate
+from gearbox_mbs.simulation import mesh_signals, sensor_signals, simulate
 
 RNG = np.random.default_rng(12)
 # A gear many revolutions on, tilted by up to 1 mrad and displaced by tens of um, spinning fast
@@ -146,7 +148,7 @@ def test_kinetic_energy_matches_exudyns_mass_matrix(plant):
         v[mbs.GetNodeODE2Index(model.driver_node)],
         v[mbs.GetNodeODE2Index(model.load_node)],
     )
-    states = Rigid3dStates(np.zeros(1), np.zeros((1, 18)), plant_v, None, node_q, node_v, None, None)
+    states = Rigid3dStates(np.zeros(1), np.zeros((1, 18)), plant_v, node_q, node_v, None, None)
     assert kinetic_energy_j(model, states)[0] == pytest.approx(0.5 * v @ mass @ v, rel=1e-10)
 
 
@@ -253,3 +255,31 @@ def test_sweep_passes_the_model_kind_to_every_case(tmp_path):
     summaries = [json.loads(p.read_text()) for p in sorted(out.glob("*/summary.json"))]
     assert len(summaries) == 2
     assert all(s["model"] == {"kind": "rigid3d", "coordinates": 26} for s in summaries)
+
+
+def test_gear_centre_accelerations_are_exudyns(plant):
+    # The sensors' accelerations are the gear centres' force over mass from the stored states
+    # (simulation.output_accelerations on the mesh-point states), not a solver output: against
+    # Exudyn's own end-of-step accelerations of the same run they agree to rounding of the
+    # forces (1e-9 of the largest acceleration).
+    h = 1e-5
+    model = build_rigid3d_gearbox(plant, h)
+    mbs = model.mbs
+    out = exu.OutputVariableType.Coordinates_tt
+    acc = [
+        mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out)) for n in model.gear_nodes
+    ]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.numberOfSteps, ss.timeIntegration.endTime = 300, 300 * h
+    ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
+    ss.solution.sensors.writePeriod = h
+    ss.timeIntegration.verboseMode = 0
+    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+    states = model.stored_states()
+    mesh_q, mesh_v = mesh_point_states(model, states)
+    signals = sensor_signals(plant, states.q, states.v, mesh_signals(plant, mesh_q, mesh_v))
+    for i, sensor in enumerate(acc):
+        exudyn_y = mbs.GetSensorStoredData(sensor)[:, 3]  # time, X, Y, Z, ...: plant y is Exudyn Z
+        ours = signals[f"gear{i + 1}_acc_y_m_s2"]
+        assert np.allclose(ours[1:], exudyn_y[1:], rtol=0.0, atol=1e-9 * np.abs(exudyn_y).max())

@@ -1,0 +1,75 @@
+"""Cost per simulated second of each model kind against lumped, in one process.
+
+Run on one core, from the repository root:
+
+    PYTHONPATH=. taskset -c 0 python bench/bench_model_kinds.py [--duration S] [--repeats N] [--json]
+
+Each kind of gearbox_mbs.model_kinds.KINDS runs the default preset with simulate(duration_s=S)
+(settling 0.02 s); the kinds take turns, N times, and each figure is the fastest of its N solves
+(another process on the core only ever slows a run down). Printed per kind: the time step its
+step rule chose, the solve's wall time per simulated second, per step, and both as ratios to
+lumped. --json prints {kind: {time_step_s, wall_per_simulated_s, wall_per_step_s,
+ratio_per_simulated_s, ratio_per_step}}. Compare ratios, not absolute figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gearbox_mbs import simulation  # noqa: E402
+from gearbox_mbs.config import load_config  # noqa: E402
+from gearbox_mbs.model_kinds import KINDS  # noqa: E402
+
+
+def solve_cost(kind, duration_s):
+    """(time step s, wall s per simulated s) of one run of `kind`."""
+    config = load_config(overrides={"model.kind": kind, "solver.settle_time_s": 0.02})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulation.simulate(config, duration_s=duration_s)
+    s = result.summary
+    return s["time_step_s"], s["wall_time_s"] / s["solved_time_s"]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=0.2, help="simulated s after settling per run")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    best = {}
+    for _ in range(args.repeats):
+        for kind in KINDS:
+            h, cost = solve_cost(kind, args.duration)
+            best[kind] = (h, min(cost, best.get(kind, (h, float("inf")))[1]))
+    base_h, base = best["lumped"]
+    out = {
+        kind: {
+            "time_step_s": h,
+            "wall_per_simulated_s": cost,
+            "wall_per_step_s": cost * h,
+            "ratio_per_simulated_s": cost / base,
+            "ratio_per_step": (cost * h) / (base * base_h),
+        }
+        for kind, (h, cost) in best.items()
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return
+    header = ("kind", "step s", "wall/sim s", "us/step", "x lumped /sim s", "x per step")
+    print("{:10s} {:>10s} {:>11s} {:>8s} {:>16s} {:>11s}".format(*header))
+    for kind, r in out.items():
+        print(
+            f"{kind:10s} {r['time_step_s']:10.3g} {r['wall_per_simulated_s']:11.3g} "
+            f"{1e6 * r['wall_per_step_s']:8.1f} {r['ratio_per_simulated_s']:16.2f} {r['ratio_per_step']:11.2f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
