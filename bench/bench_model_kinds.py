@@ -10,6 +10,10 @@ Each kind of gearbox_mbs.model_kinds.KINDS runs the default preset with simulate
 step rule chose, the solve's wall time per simulated second, per step, and both as ratios to
 lumped. --json prints {kind: {time_step_s, wall_per_simulated_s, wall_per_step_s,
 ratio_per_simulated_s, ratio_per_step}}. Compare ratios, not absolute figures.
+
+--compare-step H instead runs every kind once at the step H (s) (settling 0.05 s) and prints,
+against lumped, the relative RMS difference of the TE and stage-sensor signals and the ratio of
+the 1-3 fm1 / fm2 amplitudes: what the variant changes in the physics, not the cost.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
 
 from gearbox_mbs import simulation  # noqa: E402
 from gearbox_mbs.config import load_config  # noqa: E402
@@ -37,12 +43,39 @@ def solve_cost(kind, duration_s):
     return s["time_step_s"], s["wall_time_s"] / s["solved_time_s"]
 
 
+PEAKS = ("1fm1", "2fm1", "3fm1", "1fm2", "2fm2", "3fm2")
+SIGNALS = ("stage1_te_m", "stage2_te_m", "gear2_acc_y_m_s2", "gear3_acc_y_m_s2")
+
+
+def compare_kinds(step_s, duration_s):
+    """Print each kind's differences from lumped at one step `step_s` (s)."""
+    runs = {}
+    for kind in KINDS:
+        config = load_config(overrides={"model.kind": kind, "solver.settle_time_s": 0.05})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            runs[kind] = simulation.simulate(config, duration_s=duration_s, time_step_s=step_s)
+    base = runs["lumped"]
+    base_peaks = {p["label"]: p["amplitude"] for p in base.summary["spectrum_peaks"]}
+    for kind, r in runs.items():
+        peaks = {p["label"]: p["amplitude"] for p in r.summary["spectrum_peaks"]}
+        print(f"{kind}: energy balance error {r.summary['energy_balance_error']:.2g}")
+        for name in SIGNALS:
+            a, b = base.signals[name], r.signals[name]
+            print(f"  {name:18s} RMS difference / RMS lumped {np.sqrt(np.mean((b - a) ** 2) / np.mean(a**2)):.2e}")
+        print("  " + ", ".join(f"{label} x{peaks[label] / base_peaks[label]:.4f}" for label in PEAKS))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=0.2, help="simulated s after settling per run")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--compare-step", type=float, help="compare the kinds' physics at this step (s)")
     args = parser.parse_args(argv)
+    if args.compare_step:
+        compare_kinds(args.compare_step, args.duration)
+        return
     best = {}
     for _ in range(args.repeats):
         for kind in KINDS:
