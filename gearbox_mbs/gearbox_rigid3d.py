@@ -58,8 +58,15 @@ from exudyn.itemInterface import (
 from .exudyn_import import exu  # first: it selects the fast build
 from .exudyn_model import add_driver_and_load
 from .mesh_connector import connector_forces
-from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof, pitch_points
-from .rigid3d_coordinates import GearFrame, adapted_force_function, mesh_point_coordinates, tilt_rate, tilt_vector
+from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, dof, pitch_points, static_state
+from .rigid3d_coordinates import (
+    GearFrame,
+    adapted_force_function,
+    mesh_point_coordinates,
+    node_forces,
+    tilt_rate,
+    tilt_vector,
+)
 
 # Exudyn coordinate of a gear node that carries each plant axis: (x, y, z) = (Y, Z, X), theta = psi0.
 PLANT_AXIS_COORDINATE = {"x": 1, "y": 2, "z": 0, "t": 3}
@@ -89,11 +96,31 @@ def gear_inertia(gear) -> list:
     return [gear.inertia_kg_m2, gear.diametral_inertia_kg_m2, gear.diametral_inertia_kg_m2, 0.0, 0.0, 0.0]
 
 
-def node_coordinates(plant_values, gear: int, spin_sign: float) -> list:
+def node_coordinates(plant_values, gear: int, spin_sign: float, tilt=(0.0, 0.0)) -> list:
     """Gear `gear`'s node coordinates [X, Y, Z, psi0, psi1, psi2] (m, rad, or their rates) from
-    plant coordinates `plant_values` (18,), untilted."""
+    plant coordinates `plant_values` (18,) and the spinning-frame tilt `tilt` (psi1, psi2)."""
     x = plant_values
-    return [x[dof(gear, "z")], x[dof(gear, "x")], x[dof(gear, "y")], spin_sign * x[dof(gear, "t")], 0.0, 0.0]
+    return [x[dof(gear, "z")], x[dof(gear, "x")], x[dof(gear, "y")], spin_sign * x[dof(gear, "t")], *tilt]
+
+
+def static_tilts(plant: GearboxPlant, frames) -> dict:
+    """{gear: (psi1, psi2)} (rad): each gear's tilt under its mesh's static load (the lumped
+    static state's MeshLoad, plant.static_state) on its tilt spring alone, psi = Q_psi / k_tilt
+    with Q the adapter's moments at the untilted static state. The mesh's own tilt stiffness,
+    k_mesh (tan(b_b) r_w)^2, is left out: it is 1e-3 of k_tilt on the default preset, and what
+    remains settles in the first milliseconds."""
+    q0, out = plant.initial_positions, {}
+    for mesh, load in zip(plant.meshes, static_state(plant).mesh_loads):
+        forces = mesh.kinematics.generalized_forces(
+            load.normal_force_n, load.friction_force_n, load.friction_torque_1_nm, load.friction_torque_2_nm
+        )
+        for slot, gear in enumerate((mesh.driver, mesh.driven)):
+            k = plant.gears[gear].tilt_stiffness_nm_rad
+            f = forces[4 * slot : 4 * slot + 4]
+            q6 = node_coordinates(q0, gear, frames[gear].spin_sign)
+            moments = node_forces(q6, [f[0], f[1], f[2], f[3]], frames[gear])[4:]
+            out[gear] = (float(moments[0] / k), float(moments[1] / k)) if k > 0 else (0.0, 0.0)
+    return out
 
 
 @dataclass
@@ -189,15 +216,17 @@ class Rigid3dBuilder:
 
     def add_gears(self, gears=None):
         """Gear bodies (Rxyz node + ObjectRigidBody) for the gear indices `gears` (default all),
-        at the plant's loaded static state and operating speeds, untilted. Returns {gear: node}."""
+        at the plant's loaded static state (tilts `static_tilts`) and operating speeds. Returns
+        {gear: node}."""
         q0, v0 = self.plant.initial_positions, self.plant.speeds_rad_s
+        tilts = static_tilts(self.plant, self.gear_frames)
         for i in range(len(self.plant.gears)) if gears is None else gears:
             gear, sign = self.plant.gears[i], self.gear_frames[i].spin_sign
             node = self.mbs.AddNode(
                 NodeRigidBodyRxyz(
                     name=f"{gear.name}_node",
                     referenceCoordinates=[0.0] * 6,
-                    initialCoordinates=node_coordinates(q0, i, sign),
+                    initialCoordinates=node_coordinates(q0, i, sign, tilts.get(i, (0.0, 0.0))),
                     initialVelocities=node_coordinates(v0, i, sign),
                 )
             )

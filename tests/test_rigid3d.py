@@ -15,7 +15,7 @@ from cli_runner import run_cli
 from exudyn.itemInterface import SensorNode
 from exudyn.solver import ComputeLinearizedSystem
 
-from gearbox_mbs.config import load_config
+from gearbox_mbs.config import ShaftConfig, load_config, load_preset_data, parse_config
 from gearbox_mbs.exudyn_import import exu
 from gearbox_mbs.gearbox_rigid3d import (
     Rigid3dStates,
@@ -24,13 +24,15 @@ from gearbox_mbs.gearbox_rigid3d import (
     kinetic_energy_j,
     linearized_matrices,
     mesh_point_states,
+    static_tilts,
 )
-from gearbox_mbs.plant import gearbox_plant, pitch_points
+from gearbox_mbs.plant import diametral_inertia, gearbox_plant, pitch_points, static_state
 from gearbox_mbs.rigid3d_coordinates import (
     GearFrame,
     adapted_force_function,
     mesh_point_coordinates,
     node_forces,
+    tilt_vector,
 )
 from gearbox_mbs.simulation import mesh_signals, sensor_signals, simulate
 
@@ -123,6 +125,51 @@ def test_overturning_moment_is_the_axial_thrust_at_the_pitch_radius(plant):
     assert math.hypot(*pitch_points(mesh)[0]) == pytest.approx(
         mesh.base_radius_1_m / math.cos(mesh.stage_mesh.stage.geometry.working_pressure_angle_rad), rel=1e-12
     )
+
+
+def test_static_tilt_is_the_overturning_moment_over_the_tilt_stiffness(plant):
+    # Closed form for the stage-1 pinion carrier gear1: tilt = N tan(b_b) r_w / k_tilt about the
+    # in-plane axis normal to the line of centres (plant y for stage 1, whose centres lie on x),
+    # with N the static normal force; friction adds no tilt moment (it acts in the plane).
+    mesh = plant.meshes[0]
+    load = static_state(plant).mesh_loads[0]
+    frames = gear_frames(plant)
+    psi1, psi2 = static_tilts(plant, frames)[mesh.driver]
+    spin = frames[mesh.driver].spin_sign * plant.initial_positions[4 * mesh.driver + 3]
+    about_x, about_y = tilt_vector([0, 0, 0, spin, psi1, psi2])
+    radius = math.hypot(*pitch_points(mesh)[0])
+    expected = load.normal_force_n * mesh.tan_base_helix * radius / plant.gears[mesh.driver].tilt_stiffness_nm_rad
+    assert abs(about_y) == pytest.approx(expected, rel=1e-9)
+    assert abs(about_x) < 1e-9 * abs(about_y)
+
+
+def test_tilt_defaults_are_two_bearings_a_shaft_length_apart():
+    # k_tilt = k_r L^2 / 4 and c_tilt = c_r L^2 / 4 with L the shaft's length (README, [[bearing]]);
+    # a configured value wins; a shaft without length uses twice the face width.
+    plant = gearbox_plant(load_config())
+    gear1 = plant.gears[0]
+    assert gear1.tilt_stiffness_nm_rad == pytest.approx(8.0e8 * 0.3**2 / 4, rel=1e-12)
+    assert gear1.tilt_damping_nms_rad == pytest.approx(2000.0 * 0.3**2 / 4, rel=1e-12)
+    given = gearbox_plant(load_config(overrides={"bearing.gear2.tilt_stiffness_nm_rad": 3.0e6}))
+    assert given.gears[1].tilt_stiffness_nm_rad == 3.0e6
+    assert given.gears[2].tilt_stiffness_nm_rad == pytest.approx(5.0e8 * 0.25**2 / 4, rel=1e-12)
+    data = load_preset_data("wind_turbine_rig")
+    for shaft in data["shaft"]:
+        if shaft["name"] == "input":
+            del shaft["diameter_mm"], shaft["length_mm"]
+    bare = gearbox_plant(parse_config(data))
+    assert bare.gears[0].tilt_stiffness_nm_rad == pytest.approx(8.0e8 * (2 * 0.05) ** 2 / 4, rel=1e-12)
+
+
+def test_diametral_inertia_of_an_annulus_and_a_half_shaft():
+    # Closed forms: an annulus of radii r_o, r_i and width b, m (3 (r_o^2 + r_i^2) + b^2) / 12;
+    # a solid cylinder of diameter d and length L/2, m_s (3 (d/2)^2 + (L/2)^2) / 12.
+    ro, ri, b, m = 0.1, 0.03, 0.05, 12.0
+    jp = 0.5 * m * (ro**2 + ri**2)
+    assert diametral_inertia(m, jp, b) == pytest.approx(m * (3 * (ro**2 + ri**2) + b**2) / 12, rel=1e-12)
+    shaft = ShaftConfig("input", 1e5, 0.0, diameter_m=0.06, length_m=0.3)
+    extra = diametral_inertia(m, jp, b, 3.0, shaft) - diametral_inertia(m, jp, b)
+    assert extra == pytest.approx(3.0 * (3 * 0.03**2 + 0.15**2) / 12, rel=1e-12)
 
 
 def test_kinetic_energy_matches_exudyns_mass_matrix(plant):
@@ -219,7 +266,17 @@ def test_rigid3d_energy_balance_within_half_a_percent():
     assert s["energy_balance_error"] < 0.005
     assert s["losses_w"]["bearings"] > 0 and s["losses_w"]["friction"] > 0
     tilt = result.extra["tilt_rad"]
-    assert tilt.shape == (len(result.t), 8) and np.all(np.isfinite(tilt)) and np.abs(tilt).max() > 0
+    assert tilt.shape == (len(result.t), 8) and np.all(np.isfinite(tilt))
+    # The run starts at the static tilts and stays about them: the mean within 1 % (the mesh's
+    # own tilt stiffness, left out of static_tilts, is 1e-3 of the bearings').
+    plant = result.plant
+    frames = gear_frames(plant)
+    for gear, (psi1, psi2) in static_tilts(plant, frames).items():
+        expected = np.array(
+            tilt_vector([0, 0, 0, frames[gear].spin_sign * plant.initial_positions[4 * gear + 3], psi1, psi2])
+        )
+        mean = tilt[:, 2 * gear : 2 * gear + 2].mean(axis=0)
+        assert np.allclose(mean, expected, rtol=0.0, atol=0.01 * np.abs(expected).max()), gear
 
 
 def test_simulate_model_rigid3d_through_the_cli(tmp_path):
