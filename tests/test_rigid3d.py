@@ -332,6 +332,7 @@ def test_gear_centre_accelerations_are_exudyns(plant):
     ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
     ss.solution.sensors.writePeriod = h
     ss.timeIntegration.verboseMode = 0
+    ss.solution.file.write = False  # no solution file in the working directory
     mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
     states = model.stored_states()
     mesh_q, mesh_v = mesh_point_states(model, states)
