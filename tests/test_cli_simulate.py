@@ -100,6 +100,7 @@ def test_summary_has_the_contracted_keys(summary):
     assert summary["mesh_frequency_hz"]["stage1"] == pytest.approx(198.6, abs=0.5)  # docs/checks.md
     assert summary["mesh_frequency_hz"]["stage2"] == pytest.approx(718.1, abs=1.0)
     assert 0 <= summary["energy_balance_error"] < 0.005
+    assert summary["model"] == {"kind": "lumped", "coordinates": 18}  # the default kind
     peaks = summary["spectrum_peaks"]
     for p in peaks:
         assert {"label", "frequency_hz", "amplitude"} <= set(p)

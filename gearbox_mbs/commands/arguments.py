@@ -36,6 +36,11 @@ def model_args(p):
     )
 
 
+def model_override(args) -> dict:
+    """{"model.kind": KIND} when --model was given, else {}: the config override of `model_args`."""
+    return {"model.kind": args.model} if getattr(args, "model", None) else {}
+
+
 def checked_model_kind(config, args):
     """The ModelKind of `config` (after --model replaced its [model] kind), refused as bad input
     naming --model or model.kind when this version has no builder for it."""

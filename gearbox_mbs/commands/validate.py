@@ -7,7 +7,7 @@ import json
 from ..config import MAX_DURATION_S, VALIDATE_DURATION_S, VALIDATE_SEVERITY, VALIDATE_TOLERANCE, load_config
 from ..errors import ConfigError
 from ..validation import compare
-from .arguments import config_args, duration, model_args, number, severity
+from .arguments import config_args, duration, model_args, model_override, number, severity
 
 
 def add_parser(sub):
@@ -40,7 +40,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    config = load_config(args.config, args.preset, {"model.kind": args.model} if args.model else None)
+    config = load_config(args.config, args.preset, model_override(args))
     if config.model.kind != "lumped":
         # The 18-DoF reference is the lumped model written out by hand; a 3D variant has no
         # independent twin (its checks: tests/test_rigid3d.py, docs/checks.md).
