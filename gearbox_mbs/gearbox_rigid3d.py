@@ -39,7 +39,6 @@ to the plant's 18 coordinates.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +65,7 @@ from .rigid3d_coordinates import (
     node_forces,
     tilt_rate,
     tilt_vector,
+    two_mesh_adapted_function,
 )
 
 # Exudyn coordinate of a gear node that carries each plant axis: (x, y, z) = (Y, Z, X), theta = psi0.
@@ -156,7 +156,6 @@ class Rigid3dGearbox:
     sensors: dict
     mesh_object: int | None
     keep_alive: list = field(default_factory=list)
-    kind: str = "rigid3d"
 
     @property
     def coordinates(self) -> int:
@@ -321,7 +320,9 @@ class Rigid3dBuilder:
         gears = [g for m in meshes for g in (m.driver, m.driven)]
         if len(set(gears)) != len(gears):
             raise ValueError("add_meshes: each gear may be in one mesh only")
-        forces = adapted_force_function(connector_forces(meshes), [self.gear_frames[g] for g in gears])
+        frames = [self.gear_frames[g] for g in gears]
+        adapt = two_mesh_adapted_function if len(frames) == 4 else adapted_force_function
+        forces = adapt(connector_forces(meshes), frames)
 
         def user_function(mbs, t, item_number, q, q_t):
             # Exudyn passes numpy arrays while solving and lists while building Jacobians.
@@ -495,11 +496,3 @@ def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
     n = len(m)
     inv = np.linalg.inv(m)
     return np.block([[np.zeros((n, n)), np.eye(n)], [-inv @ k, -inv @ c]])
-
-
-def undamped_frequencies_hz(plant: GearboxPlant) -> np.ndarray:
-    """Undamped natural frequencies (Hz), ascending, of `linearized_matrices` (rigid-body modes
-    as ~0)."""
-    m, k, _ = linearized_matrices(plant)
-    values = np.linalg.eigvals(np.linalg.solve(m, k))
-    return np.sort(np.sqrt(np.abs(values.real))) / (2 * math.pi)

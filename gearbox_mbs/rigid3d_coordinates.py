@@ -131,3 +131,104 @@ def adapted_force_function(closure, frames) -> callable:
         return out
 
     return forces
+
+
+def two_mesh_adapted_function(closure, frames) -> callable:
+    """`adapted_force_function` for the gearbox's four gears (two meshes), written out.
+
+    The same operations in the same order on 24 unpacked floats, so the same forces to the last
+    bit, without the loops, index arithmetic and list stores: the connector calls it four times
+    per time step, where those cost twice the map's own arithmetic."""
+    if len(frames) != 4:
+        raise ValueError(f"frames: {len(frames)} gears given, allowed 4 (two meshes)")
+    (s0, (rx0, ry0), a0), (s1, (rx1, ry1), a1), (s2, (rx2, ry2), a2), (s3, (rx3, ry3), a3) = frames
+    cos, sin = math.cos, math.sin
+
+    def forces(q, v):
+        x0, y0, z0, p00, p01, p02, x1, y1, z1, p10, p11, p12 = q[:12]
+        x2, y2, z2, p20, p21, p22, x3, y3, z3, p30, p31, p32 = q[12:]
+        u0, v0, w0, w00, w01, w02, u1, v1, w1, w10, w11, w12 = v[:12]
+        u2, v2, w2, w20, w21, w22, u3, v3, w3, w30, w31, w32 = v[12:]
+        c0, n0 = cos(p00), sin(p00)
+        c1, n1 = cos(p10), sin(p10)
+        c2, n2 = cos(p20), sin(p20)
+        c3, n3 = cos(p30), sin(p30)
+        fy0, fz0 = c0 * p01 - n0 * p02, n0 * p01 + c0 * p02
+        fy1, fz1 = c1 * p11 - n1 * p12, n1 * p11 + c1 * p12
+        fy2, fz2 = c2 * p21 - n2 * p22, n2 * p21 + c2 * p22
+        fy3, fz3 = c3 * p31 - n3 * p32, n3 * p31 + c3 * p32
+        dy0, dz0 = c0 * w01 - n0 * w02 - w00 * fz0, n0 * w01 + c0 * w02 + w00 * fy0
+        dy1, dz1 = c1 * w11 - n1 * w12 - w10 * fz1, n1 * w11 + c1 * w12 + w10 * fy1
+        dy2, dz2 = c2 * w21 - n2 * w22 - w20 * fz2, n2 * w21 + c2 * w22 + w20 * fy2
+        dy3, dz3 = c3 * w31 - n3 * w32 - w30 * fz3, n3 * w31 + c3 * w32 + w30 * fy3
+        f = closure(
+            [
+                y0 + a0 * fz0,
+                z0 - a0 * fy0,
+                s0 * p00,
+                x0 + fy0 * ry0 - fz0 * rx0,
+                y1 + a1 * fz1,
+                z1 - a1 * fy1,
+                s1 * p10,
+                x1 + fy1 * ry1 - fz1 * rx1,
+                y2 + a2 * fz2,
+                z2 - a2 * fy2,
+                s2 * p20,
+                x2 + fy2 * ry2 - fz2 * rx2,
+                y3 + a3 * fz3,
+                z3 - a3 * fy3,
+                s3 * p30,
+                x3 + fy3 * ry3 - fz3 * rx3,
+            ],
+            [
+                v0 + a0 * dz0,
+                w0 - a0 * dy0,
+                s0 * w00,
+                u0 + dy0 * ry0 - dz0 * rx0,
+                v1 + a1 * dz1,
+                w1 - a1 * dy1,
+                s1 * w10,
+                u1 + dy1 * ry1 - dz1 * rx1,
+                v2 + a2 * dz2,
+                w2 - a2 * dy2,
+                s2 * w20,
+                u2 + dy2 * ry2 - dz2 * rx2,
+                v3 + a3 * dz3,
+                w3 - a3 * dy3,
+                s3 * w30,
+                u3 + dy3 * ry3 - dz3 * rx3,
+            ],
+        )
+        gx0, gy0, t0, gz0, gx1, gy1, t1, gz1, gx2, gy2, t2, gz2, gx3, gy3, t3, gz3 = f
+        my0, mz0 = ry0 * gz0 - a0 * gy0, a0 * gx0 - rx0 * gz0
+        my1, mz1 = ry1 * gz1 - a1 * gy1, a1 * gx1 - rx1 * gz1
+        my2, mz2 = ry2 * gz2 - a2 * gy2, a2 * gx2 - rx2 * gz2
+        my3, mz3 = ry3 * gz3 - a3 * gy3, a3 * gx3 - rx3 * gz3
+        return [
+            gz0,
+            gx0,
+            gy0,
+            s0 * t0 - fz0 * my0 + fy0 * mz0,
+            c0 * my0 + n0 * mz0,
+            c0 * mz0 - n0 * my0,
+            gz1,
+            gx1,
+            gy1,
+            s1 * t1 - fz1 * my1 + fy1 * mz1,
+            c1 * my1 + n1 * mz1,
+            c1 * mz1 - n1 * my1,
+            gz2,
+            gx2,
+            gy2,
+            s2 * t2 - fz2 * my2 + fy2 * mz2,
+            c2 * my2 + n2 * mz2,
+            c2 * mz2 - n2 * my2,
+            gz3,
+            gx3,
+            gy3,
+            s3 * t3 - fz3 * my3 + fy3 * mz3,
+            c3 * my3 + n3 * mz3,
+            c3 * mz3 - n3 * my3,
+        ]
+
+    return forces

@@ -58,7 +58,7 @@ def write_run_directory(out_dir, result, config_data: dict, figures=True, kind="
         (tmp / "config.toml").write_text(to_toml(config_data))
         arrays = {"t": result.t}
         arrays.update(result.signals)
-        arrays.update(result.extra)  # a variant's further coordinates (rigid3d: tilts), (n, k)
+        arrays.update(getattr(result, "extra", {}))  # a variant's further coordinates (rigid3d: tilts)
         np.savez_compressed(tmp / "result.npz", **arrays)
         write_json(tmp / "summary.json", result.summary)
         if figures and len(result.t) > 16:

@@ -24,8 +24,10 @@ from gearbox_mbs.gearbox_rigid3d import (
     kinetic_energy_j,
     linearized_matrices,
     mesh_point_states,
+    node_coordinates,
     static_tilts,
 )
+from gearbox_mbs.mesh_connector import connector_forces
 from gearbox_mbs.plant import diametral_inertia, gearbox_plant, pitch_points, static_state
 from gearbox_mbs.rigid3d_coordinates import (
     GearFrame,
@@ -33,6 +35,7 @@ from gearbox_mbs.rigid3d_coordinates import (
     mesh_point_coordinates,
     node_forces,
     tilt_vector,
+    two_mesh_adapted_function,
 )
 from gearbox_mbs.simulation import mesh_signals, sensor_signals, simulate
 
@@ -104,6 +107,25 @@ def test_hot_path_equals_the_array_functions():
         assert np.allclose(seen["v"][4 * k : 4 * k + 4], vc, rtol=1e-13, atol=1e-15)
         expected = node_forces(q[6 * k : 6 * k + 6], fixed[4 * k : 4 * k + 4], frame)
         assert np.allclose(out[6 * k : 6 * k + 6], expected, rtol=1e-12, atol=1e-9)
+
+
+def test_two_mesh_hot_path_equals_the_general_one_bit_for_bit(plant):
+    # The written-out four-gear adapter does the same operations in the same order: equal
+    # floats at states about the loaded static one (meshes in contact), a face offset on gear2
+    # so that every term is in play.
+    frames = gear_frames(plant)
+    frames[1] = frames[1]._replace(axial_offset_m=0.01)
+    closure = connector_forces(plant.meshes)
+    general, written_out = adapted_force_function(closure, frames), two_mesh_adapted_function(closure, frames)
+    static = np.concatenate([node_coordinates(plant.initial_positions, g, frames[g].spin_sign) for g in range(4)])
+    speeds = np.concatenate([node_coordinates(plant.speeds_rad_s, g, frames[g].spin_sign) for g in range(4)])
+    for _ in range(20):
+        q = (static + RNG.standard_normal(24) * np.tile([1e-7, 1e-7, 1e-7, 1e-6, 1e-5, 1e-5], 4)).tolist()
+        v = (speeds + RNG.standard_normal(24) * np.tile([1e-3, 1e-3, 1e-3, 1e-1, 1.0, 1.0], 4)).tolist()
+        out = written_out(q, v)
+        assert out == general(q, v) and min(abs(x) for x in out[:3]) > 0
+    with pytest.raises(ValueError, match="frames"):
+        two_mesh_adapted_function(closure, frames[:2])
 
 
 def test_overturning_moment_is_the_axial_thrust_at_the_pitch_radius(plant):
