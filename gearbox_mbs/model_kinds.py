@@ -59,7 +59,9 @@ class ModelKind:
     `end_of_step_accelerations`: whether the solver must store accelerations (outputs reads
     them); `accuracy_all_modes`: the step's accuracy bound applies to every mode (True) or to
     the modes the stored states resolve, below their Nyquist frequency (False: a stiff mode
-    above it only has to be stable, docs/model.md, "The rigid3d variant")."""
+    above it only has to be stable, docs/model.md, "The rigid3d variant");
+    `cost_per_step`, `cost_per_simulated_s`: its cost relative to lumped
+    (bench/bench_model_kinds.py), which orders a sweep's cases longest first."""
 
     name: str
     build: Callable
@@ -67,6 +69,8 @@ class ModelKind:
     outputs: Callable
     end_of_step_accelerations: bool = False
     accuracy_all_modes: bool = True
+    cost_per_step: float = 1.0
+    cost_per_simulated_s: float = 1.0
 
 
 def _lumped_build(plant, output_period_s):
@@ -128,6 +132,8 @@ KINDS = {
         _rigid3d_linearized,
         _rigid3d_outputs,
         accuracy_all_modes=False,
+        cost_per_step=2.5,
+        cost_per_simulated_s=3.8,
     ),
 }
 

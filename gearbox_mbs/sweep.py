@@ -503,12 +503,17 @@ def default_jobs(n_cases):
 
 def case_cost(config):
     """Sort key for a case's run time from its GearboxConfig: (simulated time (settling plus
-    record, s) over the requested time step (s) when one is set, wear severity). Only the order
-    matters; cases of one sweep all set a step or all leave it to the model. Severity breaks
-    ties since worn cases run longer (docs/checks.md, parallel sweeps)."""
+    record, s) over the requested time step (s) when one is set, times the model kind's relative
+    cost per step or per simulated second (model_kinds.ModelKind), wear severity). Only the
+    order matters; cases of one sweep all set a step or all leave it to the model. Severity
+    breaks ties since worn cases run longer (docs/checks.md, parallel sweeps)."""
     solver = config.solver
+    kind = model_kind(config.model.kind)
     simulated_s = solver.settle_time_s + solver.duration_s
-    steps = simulated_s / solver.time_step_s if solver.time_step_s else simulated_s
+    if solver.time_step_s:
+        steps = simulated_s / solver.time_step_s * kind.cost_per_step
+    else:
+        steps = simulated_s * kind.cost_per_simulated_s
     return (steps, config.wear.severity)
 
 
