@@ -34,7 +34,9 @@ Extension recipes:
     springs then act on gear minus seat; the tilt springs stay to the ground (a seat rotation is
     not coupled).
 Anything added before `finish` is in the system; `finish` assembles it and maps the nodes back
-to the plant's 18 coordinates.
+to the plant's 18 coordinates. The energy terms here (`kinetic_energy_j`, `tilt_energy_terms`,
+and simulation.power_balance's bearings to the ground) cover the parts built here; a variant
+that adds beams or a housing adds their energies through its ModelOutputs (model_kinds).
 """
 
 from __future__ import annotations
