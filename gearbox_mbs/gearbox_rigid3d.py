@@ -108,9 +108,10 @@ def node_coordinates(plant_values, gear: int, spin_sign: float, tilt=(0.0, 0.0))
 def static_tilts(plant: GearboxPlant, frames) -> dict:
     """{gear: (psi1, psi2)} (rad): each gear's tilt under its mesh's static load (the lumped
     static state's MeshLoad, plant.static_state) on its tilt spring alone, psi = Q_psi / k_tilt
-    with Q the adapter's moments at the untilted static state. The mesh's own tilt stiffness,
-    k_mesh (tan(b_b) r_w)^2, is left out: it is 1e-3 of k_tilt on the default preset, and what
-    remains settles in the first milliseconds."""
+    with Q the adapter's moments at the untilted static state. The chain is statically
+    determinate (the load torque fixes each normal force), so the moment does not depend on the
+    tilt; the tilt only shifts the TE that carries the force, by tan(b_b) r_w phi (1e-5 of it on
+    the default preset), and the roll position with it, which is left out."""
     q0, out = plant.initial_positions, {}
     for mesh, load in zip(plant.meshes, static_state(plant).mesh_loads):
         forces = mesh.kinematics.generalized_forces(

@@ -289,8 +289,8 @@ def test_rigid3d_energy_balance_within_half_a_percent():
     assert s["losses_w"]["bearings"] > 0 and s["losses_w"]["friction"] > 0
     tilt = result.extra["tilt_rad"]
     assert tilt.shape == (len(result.t), 8) and np.all(np.isfinite(tilt))
-    # The run starts at the static tilts and stays about them: the mean within 1 % (the mesh's
-    # own tilt stiffness, left out of static_tilts, is 1e-3 of the bearings').
+    # The run starts at the static tilts and stays about them: the mean within 1 % (measured
+    # 6e-4: the vibration's mean and the TE shift static_tilts leaves out).
     plant = result.plant
     frames = gear_frames(plant)
     for gear, (psi1, psi2) in static_tilts(plant, frames).items():
