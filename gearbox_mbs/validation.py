@@ -41,6 +41,10 @@ def compare(
 
     `exudyn_plant` replaces the plant of the Exudyn side only (to show that a mis-wired model
     is caught)."""
+    if config.model.kind != "lumped":
+        raise ConfigError(
+            f"model.kind = {config.model.kind!r}: the 18-DoF reference is the lumped model; allowed lumped"
+        )
     if not 0.0 <= severity <= 1.0:
         raise ConfigError(f"--severity {severity:g}: allowed values in [0, 1]")
     if not duration_s > 0:

@@ -15,7 +15,7 @@ from cli_runner import run_cli
 from exudyn.itemInterface import SensorNode
 from exudyn.solver import ComputeLinearizedSystem
 
-from gearbox_mbs.config import ShaftConfig, load_config, load_preset_data, parse_config
+from gearbox_mbs.config import ConfigError, ShaftConfig, load_config, load_preset_data, parse_config
 from gearbox_mbs.exudyn_import import exu
 from gearbox_mbs.gearbox_rigid3d import (
     Rigid3dStates,
@@ -38,6 +38,7 @@ from gearbox_mbs.rigid3d_coordinates import (
     two_mesh_adapted_function,
 )
 from gearbox_mbs.simulation import mesh_signals, sensor_signals, simulate
+from gearbox_mbs.validation import compare
 
 RNG = np.random.default_rng(12)
 # A gear many revolutions on, tilted by up to 1 mrad and displaced by tens of um, spinning fast
@@ -363,3 +364,10 @@ def test_gear_centre_accelerations_are_exudyns(plant):
         exudyn_y = mbs.GetSensorStoredData(sensor)[:, 3]  # time, X, Y, Z, ...: plant y is Exudyn Z
         ours = signals[f"gear{i + 1}_acc_y_m_s2"]
         assert np.allclose(ours[1:], exudyn_y[1:], rtol=0.0, atol=1e-9 * np.abs(exudyn_y).max())
+
+
+def test_validate_refuses_another_kind_as_a_library_call_too():
+    # The CLI names --model; compare() itself must not run a rigid3d model against the lumped
+    # reference and report the difference as an assembly error.
+    with pytest.raises(ConfigError, match="model.kind = 'rigid3d'"):
+        compare(load_config(overrides={"model.kind": "rigid3d"}), duration_s=0.01)
