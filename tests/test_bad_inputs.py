@@ -23,6 +23,7 @@ from gearbox_mbs.config import (
     to_toml,
 )
 from gearbox_mbs.errors import SimulationFailed
+from gearbox_mbs.exudyn_model import build_two_stage_gearbox
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.reference import ReferenceModel
 from tests.cli_runner import run_cli
@@ -139,6 +140,15 @@ CONFIG_CASES = [
     ("bearing-stiffness-tiny", _set(("bearing", 0, "axial_stiffness_n_m"), 1e-3), "[10000, 1e+13]"),
     ("bearing-damping-negative", _set(("bearing", 2, "radial_damping_ns_m"), -1.0), "bearing[2].radial_damping_ns_m"),
     ("bearing-damping-huge", _set(("bearing", 3, "axial_damping_ns_m"), 1e12), "bearing[3].axial_damping_ns_m"),
+    ("bearing-tilt-stiffness-zero", _set(("bearing", 0, "tilt_stiffness_nm_rad"), 0.0), "[0.01, 1e+15]"),
+    ("bearing-tilt-stiffness-nan", _set(("bearing", 1, "tilt_stiffness_nm_rad"), NAN), "bearing[1].tilt_stiffness"),
+    ("bearing-tilt-stiffness-string", _set(("bearing", 2, "tilt_stiffness_nm_rad"), "1e7"), "bearing[2].tilt_stiff"),
+    ("bearing-tilt-damping-negative", _set(("bearing", 3, "tilt_damping_nms_rad"), -1.0), "bearing[3].tilt_damping"),
+    ("bearing-tilt-damping-inf", _set(("bearing", 0, "tilt_damping_nms_rad"), INF), "[0, 1e+10]"),
+    ("model-kind-unknown", _set(("model",), {"kind": "beam"}), "model.kind"),
+    ("model-kind-number", _set(("model",), {"kind": 3}), "model.kind"),
+    ("model-unknown-key", _set(("model",), {"kind": "rigid3d", "elements": 8}), "model.elements"),
+    ("model-not-a-table", _set(("model",), "rigid3d"), "[model]"),
     ("shaft-stiffness-zero", _set(("shaft", 0, "torsional_stiffness_nm_rad"), 0.0), "shaft[0].torsional_stiffness"),
     ("shaft-damping-inf", _set(("shaft", 1, "torsional_damping_nms_rad"), INF), "shaft[1].torsional_damping"),
     ("driver-rotor-inertia-tiny", _set(("driver", "rotor_inertia_kg_m2"), 1e-30), "driver.rotor_inertia_kg_m2"),
@@ -437,6 +447,13 @@ FLAG_CASES = [
     ("runup-sample-rate-low", RUNUP + ["--sample-rate", "10"], "--sample-rate"),
     ("runup-time-step-zero", RUNUP + ["--time-step", "0"], "--time-step"),
     ("runup-severity-above-one", RUNUP + ["--severity", "1.5"], "--severity"),
+    ("simulate-model-unknown", SIM + ["--model", "beam", "--duration", "0.01"], "--model"),
+    ("simulate-model-not-built", SIM + ["--model", "flexible", "--duration", "0.01"], "--model = 'flexible'"),
+    ("sweep-model-unknown", SWEEP + ["--model", "rigid"], "--model"),
+    ("sweep-model-not-built", SWEEP + ["--model", "flexible"], "--model = 'flexible'"),
+    ("sweep-param-model-not-built", SWEEP + ["--param", "model.kind=flexible"], "model.kind = 'flexible'"),
+    ("validate-model-unknown", VAL + ["--model", "3d", "--duration", "0.01"], "--model"),
+    ("validate-model-rigid3d", VAL + ["--model", "rigid3d", "--duration", "0.01"], "allowed lumped"),
 ]
 
 
@@ -612,7 +629,7 @@ def test_default_step_unchanged_by_the_damped_limit():
     # README, [solver]: 1.25e-5 s on the default preset, set by accuracy_h_omega, not stability.
     config = load_config()
     plant = gearbox_plant(config)
-    model = simulation.build_two_stage_gearbox(plant, 1e-4)
+    model = build_two_stage_gearbox(plant, 1e-4)
     omega = simulation.stiffest_omega_rad_s(plant, simulation.natural_frequencies_hz(model))
     limit = simulation.stability_limit_s(plant)
     so = config.solver
