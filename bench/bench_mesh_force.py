@@ -10,8 +10,11 @@ Times HelicalMeshForce.evaluate for
 - stage 2, unworn: a linear table,
 - stage 1 with Archard wear (severity 0.05): a gapped table,
 then the full generalized-force closure (gearbox_mbs.mesh_connector.mesh_generalized_forces,
-8 coordinates in, 8 forces out) and the Exudyn-facing user function around both meshes (numpy
-arrays in, as Exudyn passes them while solving). Each figure: median over 5 repeats of 200000 calls
+8 coordinates in, 8 forces out), the two-mesh closure of the connector
+(gearbox_mbs.mesh_connector.connector_forces) with back flanks and without them (unlimited
+backlash, the closure before back-flank contact), at drive-flank contact, and the
+Exudyn-facing user function around both meshes (numpy arrays in, as Exudyn passes them while
+solving). Each figure: median over 5 repeats of 200000 calls
 in a plain for loop, in microseconds per call, and its ratio to an empty Python function with
 the same arguments called in the same loop ("net" subtracts that baseline). Arguments cycle
 through 1000 realistic states: roll positions over a revolution of the worn gear, TE around the
@@ -20,6 +23,7 @@ static TE of the table there (+/- 20 %), TE rates of a few mm/s.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import sys
 import time
@@ -31,7 +35,7 @@ import numpy as np  # noqa: E402
 
 from gearbox_mbs.config import load_config  # noqa: E402
 from gearbox_mbs.exudyn_model import build_two_stage_gearbox  # noqa: E402
-from gearbox_mbs.mesh_connector import mesh_generalized_forces  # noqa: E402
+from gearbox_mbs.mesh_connector import connector_forces, mesh_generalized_forces  # noqa: E402
 from gearbox_mbs.plant import dof, gearbox_plant  # noqa: E402
 from user_forces.mesh_force import HelicalMeshForce  # noqa: E402
 
@@ -145,6 +149,25 @@ def main():
         args, _ = closure_args(plant, mesh, rng)
         us = _timed(_loop2, mesh_generalized_forces(mesh), args)
         print(f"{'mesh_generalized_forces closure, ' + label:76s} {us:8.3f} {us - base2:8.3f} {us / base2:8.2f}")
+
+    # Both meshes in one closure, at drive-flank contact: the cost of the back-flank branch.
+    _, first = closure_args(default, cases[0][1], rng)
+    _, second = closure_args(default, cases[1][1], rng)
+    pair_states = [(q1 + q2, v1 + v2) for (q1, v1), (q2, v2) in zip(first, second)]
+    pair_args = (pair_states * (CALLS // STATES + 1))[:CALLS]
+    no_back = [dataclasses.replace(m, force=HelicalMeshForce(m.force.table, m.damping_ns_m)) for m in default.meshes]
+    # Interleaved, fastest of each: the two differ by less than the load of a shared machine.
+    pair = {"with back flanks": connector_forces(default.meshes), "without back flanks": connector_forces(no_back)}
+    fastest = dict.fromkeys(pair, float("inf"))
+    for _ in range(REPEATS):
+        for label, fn in pair.items():
+            t0 = time.perf_counter()
+            _loop2(fn, pair_args)
+            fastest[label] = min(fastest[label], (time.perf_counter() - t0) / len(pair_args) * 1e6)
+    with_back_us, no_back_us = fastest["with back flanks"], fastest["without back flanks"]
+    for label, us in fastest.items():
+        print(f"{'connector_forces closure, both meshes, ' + label:76s} {us:8.3f} {us - base2:8.3f} {us / base2:8.2f}")
+    print(f"{'  ratio with / without back flanks':76s} {with_back_us / no_back_us:8.3f}")
 
     # The user function Exudyn calls (numpy arrays in, converted to lists inside).
     model = build_two_stage_gearbox(default, 1e-4)

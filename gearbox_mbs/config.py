@@ -41,6 +41,7 @@ DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 # (README, Configuration, gives the reasoning for each).
 MASS_KG = (1e-3, 1e5)
 INERTIA_KG_M2 = (1e-8, 1e6)
+MAX_BACKLASH_MODULES = 0.3  # upper bound of [[stage]] backlash_um in normal modules
 ROTOR_INERTIA_KG_M2 = (1e-6, 1e8)
 TORQUE_NM = (1e-3, 1e7)
 SHAFT_STIFFNESS_NM_RAD = (10.0, 1e11)
@@ -211,6 +212,7 @@ class StageConfig:
     slices: int
     mesh_damping_ratio: float
     line_of_centers_angle_rad: float
+    normal_backlash_m: float | None  # None: the default of mesh_setup.stage_backlash_m
     driver: GearConfig
     driven: GearConfig
     addendum_coefficient: float
@@ -346,12 +348,17 @@ def _mm(v):
     return None if v is None else v * 1e-3
 
 
+def _um(v):
+    return None if v is None else v * 1e-6
+
+
 def _stage(t: _Table, index):
     rack = t.table("rack")
     driver, driven = _gear(t.table("driver", required=True)), _gear(t.table("driven", required=True))
+    module_mm = t.number("normal_module_mm", low=0.2, high=50.0)
     st = StageConfig(
         name=t.text("name", f"stage{index + 1}"),
-        normal_module_m=t.number("normal_module_mm", low=0.2, high=50.0) * 1e-3,
+        normal_module_m=module_mm * 1e-3,
         normal_pressure_angle_rad=math.radians(t.number("normal_pressure_angle_deg", 20.0, low=10.0, high=35.0)),
         helix_angle_rad=math.radians(t.number("helix_angle_deg", low=0.0, high=45.0, high_open=True)),
         face_width_m=t.number("face_width_mm", low=0, low_open=True, high=2000.0) * 1e-3,
@@ -359,6 +366,11 @@ def _stage(t: _Table, index):
         slices=t.number("slices", 20, low=1, high=400, integer=True),
         mesh_damping_ratio=t.number("mesh_damping_ratio", 0.05, low=0.0, high=1.0),
         line_of_centers_angle_rad=math.radians(t.number("line_of_centers_angle_deg", 0.0, low=-360.0, high=360.0)),
+        # At most 0.3 m_n: about 4 times the ISO/TR 10064-2 minimum of small gears, and teeth
+        # thinned by more than that lose a tenth of their thickness.
+        normal_backlash_m=_um(
+            t.optional("backlash_um", low=0.0, low_open=True, high=MAX_BACKLASH_MODULES * module_mm * 1e3)
+        ),
         driver=driver,
         driven=driven,
         addendum_coefficient=rack.number("addendum_coefficient", 1.0, low=0.5, high=1.5),

@@ -24,7 +24,13 @@ def mesh_generalized_forces(mesh: Mesh):
     q, q_t: sequences of 8 floats (m, rad and m/s, rad/s) in that order; the kinematics is the
     mesh's (`MeshKinematics.force_function`), the contact physics its HelicalMeshForce.
     """
-    return mesh.kinematics.force_function(mesh.force.evaluate)
+    return mesh.kinematics.force_function(mesh.force.evaluate, *_back(mesh))
+
+
+def _back(mesh: Mesh):
+    """(back-flank evaluate, backlash_m) of a mesh, or (None, None) without back flanks."""
+    back = mesh.force.back
+    return (None, None) if back is None else (back.evaluate, mesh.force.backlash_m)
 
 
 def connector_forces(meshes):
@@ -34,7 +40,14 @@ def connector_forces(meshes):
     (`pair_force_function`): the connector calls this 4 times per time step."""
     if len(meshes) == 2:
         first, second = meshes
-        return pair_force_function(first.kinematics, first.force.evaluate, second.kinematics, second.force.evaluate)
+        return pair_force_function(
+            first.kinematics,
+            first.force.evaluate,
+            second.kinematics,
+            second.force.evaluate,
+            None if first.force.back is None else _back(first),
+            None if second.force.back is None else _back(second),
+        )
     closures = [mesh_generalized_forces(m) for m in meshes]
 
     def forces(q, v):

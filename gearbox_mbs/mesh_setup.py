@@ -10,6 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from user_forces.backlash import (
+    back_flank_phase_m,
+    geometric_backlash_m,
+    minimum_normal_backlash_m,
+    transverse_backlash_m,
+)
 from user_forces.hertz_contact import effective_modulus
 from user_forces.mesh_stiffness import SliceStiffnessTable, mesh_stiffness, slice_stiffness_table
 from user_forces.mesh_tables import FrictionSpec, MeshTable, OperatingPoint, build_mesh_table
@@ -23,13 +29,29 @@ PROFILE_POINTS = 241
 
 @dataclass
 class StageMesh:
-    """Everything about one stage's mesh: tables, the wear map (or None) and which gear wears."""
+    """Everything about one stage's mesh: tables, the wear map (or None) and which gear wears;
+    `back_table` the unworn back flanks' table and `backlash_m` (m) the transverse backlash
+    along the line of action (`stage_backlash_m`)."""
 
     stage: StageConfig
     stiffness: SliceStiffnessTable
     table: MeshTable
     wear: WearMap | None
     worn_teeth: int | None
+    back_table: MeshTable | None = None
+    backlash_m: float | None = None
+
+
+def stage_backlash_m(stage: StageConfig) -> float:
+    """Transverse backlash b (m) of a stage along its line of action: from `backlash_um` (the
+    normal backlash j_bn) when given, else what the centre distance opens over the
+    backlash-free one plus the ISO/TR 10064-2 minimum normal backlash of industrial drives
+    (user_forces.backlash), which the tooth-thickness allowances provide."""
+    g = stage.geometry
+    if stage.normal_backlash_m is not None:
+        return transverse_backlash_m(stage.normal_backlash_m, g.base_helix_angle_rad)
+    iso = minimum_normal_backlash_m(g.center_distance_m, g.normal_module_m)
+    return max(geometric_backlash_m(g), 0.0) + transverse_backlash_m(iso, g.base_helix_angle_rad)
 
 
 def friction_spec(config: GearboxConfig, follow_load=None) -> FrictionSpec:
@@ -128,24 +150,26 @@ def stage_mesh(
     if wear is not None and wear.stage == index + 1:
         wear_map, teeth = stage_wear_map(config, stage, stiffness, operating, wear, severity)
     points = config.solver.points_per_mesh_period if config.solver else 64
+    backlash = stage_backlash_m(stage)
+    common = {
+        "n_slices": stage.slices,
+        "operating": operating,
+        "friction": friction_spec(config),
+        "youngs_modulus_pa": mat.youngs_modulus_pa,
+        "poisson_ratio": mat.poisson_ratio,
+        "points_per_mesh_period": points,
+    }
     try:
         with np.errstate(over="ignore", invalid="ignore"):  # an overflowing law is refused below, by name
-            table = build_mesh_table(
-                stage.geometry,
-                stiffness,
-                n_slices=stage.slices,
-                operating=operating,
-                friction=friction_spec(config),
-                youngs_modulus_pa=mat.youngs_modulus_pa,
-                poisson_ratio=mat.poisson_ratio,
-                points_per_mesh_period=points,
-                wear=wear_map,
-                worn_teeth=teeth,
-            )
+            table = build_mesh_table(stage.geometry, stiffness, wear=wear_map, worn_teeth=teeth, **common)
     except ValueError as e:
         raise ConfigError(f"wear.severity: {e}") from None
     _check_friction(table, index)
-    return StageMesh(stage, stiffness, table, wear_map, teeth)
+    with np.errstate(over="ignore", invalid="ignore"):
+        back = build_mesh_table(
+            stage.geometry, stiffness, back_flank_phase_m=back_flank_phase_m(stage.geometry, backlash), **common
+        )
+    return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash)
 
 
 MAX_FRICTION_COEFFICIENT = 0.5  # the bound of lubricant.friction_coefficient

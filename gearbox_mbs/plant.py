@@ -371,8 +371,10 @@ def gearbox_plant(config: GearboxConfig, severity=None) -> GearboxPlant:
         m_e = j1 * j2 / (j1 * rb2**2 + j2 * rb1**2)
         c = 2.0 * stage.mesh_damping_ratio * math.sqrt(sm.table.mean_stiffness_n_m * m_e)
         n, et = line_of_action_vectors(geo.working_pressure_angle_rad, stage.line_of_centers_angle_rad, ccw)
-        kinematics = MeshKinematics(rb1, rb2, math.tan(geo.base_helix_angle_rad), n, et)
-        meshes.append(Mesh(stage.name, drv, drn, kinematics, HelicalMeshForce(sm.table, c), sm, c))
+        centres = (math.cos(stage.line_of_centers_angle_rad), math.sin(stage.line_of_centers_angle_rad))
+        kinematics = MeshKinematics(rb1, rb2, math.tan(geo.base_helix_angle_rad), n, et, centres)
+        force = HelicalMeshForce(sm.table, c, sm.back_table, sm.backlash_m)
+        meshes.append(Mesh(stage.name, drv, drn, kinematics, force, sm, c))
 
     speeds = np.zeros(N_DOF)
     for i, w in enumerate((w_in, w_mid, w_mid, w_out)):
@@ -449,6 +451,33 @@ def static_state(plant: GearboxPlant, iterations=10) -> StaticState:
         if done:
             break
     return StaticState(q, (f1, f2))
+
+
+def back_flank_positions(plant: GearboxPlant, preload=1.0) -> np.ndarray:
+    """Plant coordinates (18,) (m, rad) with every mesh pressed on its back flanks by `preload`
+    (-, > 0) times the deflection its drive flanks carry in the loaded static state, as just
+    after a torque reversal of `preload` times the plant's load: the static positions with each
+    driven gear and everything downstream of it turned forward until the back-flank deflection
+    -b - TE_b is that (shafts untwisted by the turn, bearings as loaded).
+    Released under the nominal torques, the teeth leave the back flanks, cross the backlash and
+    strike the drive flanks (docs/model.md, "Backlash and back-flank contact")."""
+    q = np.array(plant.initial_positions, dtype=float)
+    m1, m2 = plant.meshes
+    ratio2 = m2.kinematics.base_radius_1_m / m2.kinematics.base_radius_2_m
+    # Each mesh's driven gear leads by the turn; the gears behind it follow through the next ratio.
+    followers = (
+        (m1, {dof(1, "t"): 1.0, dof(2, "t"): 1.0, dof(3, "t"): ratio2, LOAD: ratio2}),
+        (m2, {dof(3, "t"): 1.0, LOAD: 1.0}),
+    )
+    for mesh, turns in followers:
+        coords = list(mesh.coordinates)
+        back_te = mesh.kinematics.back_flank().transmission_error(q[coords])
+        turn = (back_te + mesh.force.backlash_m + preload * mesh.kinematics.transmission_error(q[coords])) / (
+            mesh.kinematics.base_radius_2_m
+        )
+        for j, scale in turns.items():
+            q[j] += turn * scale
+    return q
 
 
 def transmission_error(mesh: Mesh, q, dq=None):

@@ -382,7 +382,11 @@ class _Watch:
 class MeshSignals(NamedTuple):
     """Time series of one mesh, each (n,): TE (m), TE rate (m/s), roll position (m), normal
     force N_t and its damping part (N), friction force (N), friction torques on gear 1 and 2
-    (N m); the names and signs of user_forces/mesh_kinematics.py."""
+    (N m); the names and signs of user_forces/mesh_kinematics.py. `flank` says which flanks
+    carry the load (1 drive, 0 apart, -1 back: `HelicalMeshForce.flanks`); the forces are
+    then that flank's (N_t >= 0 on either), along its own line of action, and `deflection_m`,
+    `deflection_rate_m_s` are its compression and rate (m, m/s: TE on the drive flank,
+    -b - TE_b on the back flank, TE while apart)."""
 
     te_m: np.ndarray
     te_rate_m_s: np.ndarray
@@ -392,6 +396,9 @@ class MeshSignals(NamedTuple):
     friction_force_n: np.ndarray
     friction_torque_1_nm: np.ndarray
     friction_torque_2_nm: np.ndarray
+    flank: np.ndarray
+    deflection_m: np.ndarray
+    deflection_rate_m_s: np.ndarray
 
     def select(self, mask) -> MeshSignals:
         """The same signals at the samples `mask` selects (boolean or index array)."""
@@ -405,10 +412,38 @@ def mesh_signals(plant: GearboxPlant, q, v) -> list:
         kin, idx = mesh.kinematics, list(mesh.coordinates)
         qm, vm = q[:, idx].T, v[:, idx].T
         te, rate, roll = kin.transmission_error(qm), kin.te_rate(vm), kin.roll_position(qm)
-        ev = mesh.force.evaluate
-        f = np.array([ev(s, e, r) for s, e, r in zip(roll.tolist(), te.tolist(), rate.tolist())]).reshape(-1, 5)
-        out.append(MeshSignals(te, rate, roll, *f.T))
+        force = mesh.force
+        if force.back is None:
+            back_te, back_rate = np.full_like(te, math.inf), np.zeros_like(te)
+        else:
+            rear = kin.back_flank()
+            back_te, back_rate = rear.transmission_error(qm), rear.te_rate(vm)
+        f = np.array(
+            [
+                force.flanks(*state)
+                for state in zip(roll.tolist(), te.tolist(), rate.tolist(), back_te.tolist(), back_rate.tolist())
+            ]
+        ).reshape(-1, 6)
+        flank = f[:, 0].astype(np.int8)
+        back = flank < 0
+        deflection = np.where(back, -force.backlash_m - back_te, te)
+        deflection_rate = np.where(back, -back_rate, rate)
+        out.append(MeshSignals(te, rate, roll, *f[:, 1:].T, flank, deflection, deflection_rate))
     return out
+
+
+def contact_fractions(flank) -> dict:
+    """summary.json `contact` of one mesh from its per-sample `flank` (n,) (MeshSignals):
+    drive_fraction, separated_fraction, back_fraction (fractions of the samples, summing to
+    1) and separations (the number of drive-contact -> apart transitions)."""
+    flank = np.asarray(flank)
+    n = max(len(flank), 1)
+    return {
+        "drive_fraction": float(np.count_nonzero(flank > 0)) / n,
+        "separated_fraction": float(np.count_nonzero(flank == 0)) / n,
+        "back_fraction": float(np.count_nonzero(flank < 0)) / n,
+        "separations": int(np.count_nonzero((flank[:-1] > 0) & (flank[1:] == 0))),
+    }
 
 
 def power_balance(plant: GearboxPlant, t, q, v, meshes, driver_torque, load_torque):
@@ -429,16 +464,17 @@ def power_balance(plant: GearboxPlant, t, q, v, meshes, driver_torque, load_torq
     p_mesh_damp = np.zeros_like(p_in)
     stored = 0.5 * (v * v) @ m
     for mesh, sig in zip(plant.meshes, meshes):
-        power = mesh.kinematics.mesh_power(
+        power = mesh.kinematics.flank_mesh_power(
             v[:, list(mesh.coordinates)].T,
+            sig.flank,
             sig.normal_force_n,
             sig.friction_force_n,
             sig.friction_torque_1_nm,
             sig.friction_torque_2_nm,
         )
         p_fric += power.friction_loss_w
-        p_mesh_damp += sig.damping_force_n * sig.te_rate_m_s
-        stored += 0.5 * (sig.normal_force_n - sig.damping_force_n) * sig.te_m
+        p_mesh_damp += sig.damping_force_n * sig.deflection_rate_m_s
+        stored += 0.5 * (sig.normal_force_n - sig.damping_force_n) * sig.deflection_m
     p_bear = np.zeros_like(p_in)
     for j, k, c in bearing_springs(plant):
         p_bear += c * v[:, j] ** 2
@@ -488,8 +524,8 @@ def output_accelerations(plant: GearboxPlant, q, v, meshes, driver_torque_nm, lo
         f[:, sh.dof_a] += torque
         f[:, sh.dof_b] -= torque
     for mesh, sig in zip(plant.meshes, meshes):
-        f[:, list(mesh.coordinates)] += mesh.kinematics.generalized_forces(
-            sig.normal_force_n, sig.friction_force_n, sig.friction_torque_1_nm, sig.friction_torque_2_nm
+        f[:, list(mesh.coordinates)] += mesh.kinematics.flank_generalized_forces(
+            sig.flank, sig.normal_force_n, sig.friction_force_n, sig.friction_torque_1_nm, sig.friction_torque_2_nm
         ).T
     f[:, DRIVER] += driver_torque_nm
     f[:, LOAD] -= load_torque_nm
@@ -549,6 +585,11 @@ def _result(plant, t, q, v, fs, window, wall, limit, freqs):
     signals = {k: x[keep] for k, x in signals.items()}
     t, q, v = t[keep], q[keep], v[keep]
     summary = summarize(plant, t, signals, v, power, fs)
+    # The flank in contact at the output instants (every OVERSAMPLING-th stored state).
+    summary["contact"] = {
+        f"stage{stage}": contact_fractions(m.flank[::OVERSAMPLING][keep])
+        for stage, m in zip(plant.topology.stages, meshes)
+    }
     summary.update(
         wall_time_s=wall,
         stability_limit_s=limit,

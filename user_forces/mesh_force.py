@@ -70,11 +70,24 @@ class HelicalMeshForce:
     positions every table is read through a Catmull-Rom cubic (`catmull_rom_weights`).
     When the table's friction follows the load (`MeshTable.load_following`), the friction
     coefficient is mu_0 + mu_1 (r - 1) with r = elastic N_t / nominal N_t (user_forces.mesh_tables).
+
+    With `back_table` (the MeshTable of the back flanks, built with
+    `mesh_tables.build_mesh_table(..., back_flank_phase_m=...)`) and `backlash_m` (b, m, > 0,
+    the transverse backlash along the line of action) the mesh also has back-flank contact:
+    `back` is that flank's HelicalMeshForce (same damping), evaluated on the back-flank
+    deflection -b - TE_b, and `flanks` says which flank carries the load. Without them the
+    back flanks never touch (b = inf), as in a mesh with unlimited backlash.
     """
 
-    def __init__(self, table: MeshTable, damping_ns_m: float):
+    def __init__(self, table: MeshTable, damping_ns_m: float, back_table: MeshTable | None = None, backlash_m=None):
+        if (back_table is None) != (backlash_m is None):
+            raise ValueError("back_table, backlash_m: allowed both or neither")
+        if backlash_m is not None and not (backlash_m > 0 and math.isfinite(backlash_m)):
+            raise ValueError(f"backlash_m = {backlash_m}: allowed finite values > 0 (m)")
         self.table = table
         self.damping_ns_m = float(damping_ns_m)
+        self.back = None if back_table is None else HelicalMeshForce(back_table, damping_ns_m)
+        self.backlash_m = math.inf if backlash_m is None else float(backlash_m)
         self._inv_step = 1.0 / table.position_step_m
         self._n = table.n_positions
         self._rows = table.rows
@@ -89,6 +102,29 @@ class HelicalMeshForce:
             self.evaluate = self._evaluate_linear_load if table.linear else self._evaluate_gapped_load
         else:
             self.evaluate = self._evaluate_linear if table.linear else self._evaluate_gapped
+
+    def flanks(self, roll_position_m, te_m, te_rate_m_s, back_te_m, back_te_rate_m_s):
+        """(flank, N, damping part of N, F, T1, T2) in -, N, N, N, N m, N m at one state.
+
+        te_m, te_rate_m_s: TE (m) and its rate (m/s) on the drive line of action; back_te_m,
+        back_te_rate_m_s: the same projection on the back line of action (`MeshKinematics.
+        back_flank`). flank is 1 while the drive flanks carry load, -1 while the back flanks
+        do (deflection -b - TE_b > 0; N, F, T1, T2 are then the back flank's, to be applied
+        along the back line of action) and 0 while the teeth are apart (all forces zero); a
+        flank counts as carrying load while any of its forces is non-zero (the damping may
+        cancel N on the way out while friction still acts). The
+        back flank is tried only when the drive flank carries nothing: both cannot touch
+        while b exceeds the radial play of the gear centres."""
+        out = self.evaluate(roll_position_m, te_m, te_rate_m_s)
+        if any(out):
+            return (1,) + out
+        if self.back is not None:
+            deflection = -self.backlash_m - back_te_m
+            if deflection > 0.0:
+                out = self.back.evaluate(roll_position_m, deflection, -back_te_rate_m_s)
+                if any(out):
+                    return (-1,) + out
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0
 
     def _evaluate_linear(self, roll_position_m, te_m, te_rate_m_s):
         """(N_t, damping part of N_t, friction force, friction torque 1, friction torque 2) in N, N m.

@@ -98,12 +98,17 @@ class SliceContacts:
     tooth: np.ndarray
 
 
-def slice_contacts(roll_position_m, geom: StageGeometry, n_slices, wear=None, worn_teeth=None, n_sub=8):
+def slice_contacts(
+    roll_position_m, geom: StageGeometry, n_slices, wear=None, worn_teeth=None, n_sub=8, back_flank_phase_m=None
+):
     """Slices in contact at roll positions s = r_b1 theta_1 (m), shape (n_positions,).
 
     `wear` is a user_forces.wear.WearMap for the worn gear (`worn_teeth` = its tooth count) or
     None. Each slice's width is sampled at `n_sub` points: the weight is the fraction that is
     on the path and not lost to wear, the gap the mean finite wear depth there / cos(b_b).
+    With `back_flank_phase_m` = c (m, `user_forces.backlash.back_flank_phase_m`) the slices
+    are those of the back flanks, unworn: a slice at drive-path position u touches at
+    back-path position c - u of the mirrored line of action, and u_m holds that position.
     """
     s = np.atleast_1d(np.asarray(roll_position_m, dtype=float))
     tan_bb = np.tan(geom.base_helix_angle_rad)
@@ -120,6 +125,10 @@ def slice_contacts(roll_position_m, geom: StageGeometry, n_slices, wear=None, wo
     z_centre = (np.arange(n_slices) + 0.5) * w
     z_sub = z_centre[:, None] + ((np.arange(n_sub) + 0.5) / n_sub - 0.5) * w
     u_sub = ends[:, :, None, None] - z_sub[None, None, :, :] * tan_bb
+    if back_flank_phase_m is not None:
+        if wear is not None:
+            raise ValueError("wear: allowed only on the drive flanks (back_flank_phase_m is given)")
+        u_sub = back_flank_phase_m - u_sub
     on_path = (u_sub >= 0.0) & (u_sub <= geom.path_of_contact_m)
     pair_number = np.floor(s / geom.base_pitch_m).astype(np.int64)[:, None] - np.arange(n_pairs)[None, :]
     if wear is None:
@@ -138,7 +147,10 @@ def slice_contacts(roll_position_m, geom: StageGeometry, n_slices, wear=None, wo
     with np.errstate(invalid="ignore"):
         gap = np.where(loaded, depth, 0.0).sum(axis=-1) / np.maximum(n_loaded, 1)
     gap = np.where(n_loaded > 0, gap / np.cos(geom.base_helix_angle_rad), np.inf)
-    u_centre = np.clip(ends[:, :, None] - z_centre[None, None, :] * tan_bb, 0.0, geom.path_of_contact_m)
+    u_centre = ends[:, :, None] - z_centre[None, None, :] * tan_bb
+    if back_flank_phase_m is not None:
+        u_centre = back_flank_phase_m - u_centre
+    u_centre = np.clip(u_centre, 0.0, geom.path_of_contact_m)
     return SliceContacts(u_centre, weight, gap, np.broadcast_to(tooth[:, :, None], weight.shape).copy())
 
 

@@ -136,14 +136,18 @@ def build_mesh_table(
     points_per_mesh_period=64,
     wear=None,
     worn_teeth=None,
+    back_flank_phase_m=None,
 ):
     """Mesh table of one stage (see MeshTable). `wear` is a WearMap of the worn gear with
-    `worn_teeth` teeth, or None; the table then spans one revolution of that gear."""
+    `worn_teeth` teeth, or None; the table then spans one revolution of that gear.
+    `back_flank_phase_m` (m) builds the table of the unworn back flanks instead, indexed by the
+    same roll position s (`mesh_stiffness.slice_contacts`); its friction arms are those on the
+    mirrored line of action, where the sliding reverses at the same pitch point."""
     periods = worn_teeth if wear is not None else 1
     n_pos = periods * points_per_mesh_period
     ds = geom.base_pitch_m / points_per_mesh_period
     s = np.arange(n_pos) * ds
-    c = slice_contacts(s, geom, n_slices, wear=wear, worn_teeth=worn_teeth)
+    c = slice_contacts(s, geom, n_slices, wear=wear, worn_teeth=worn_teeth, back_flank_phase_m=back_flank_phase_m)
     k = c.weight * stiffness.at(c.u_m)
     x1, x2 = geom.roll_distances_m(c.u_m)
     cos_bb = math.cos(geom.base_helix_angle_rad)
