@@ -30,6 +30,13 @@ Forces
   Driver gear: -N_t n + F e_t in x-y, -N_t tan(b_b) on z, -N_t r_b1 + T_f1 about its axis;
   driven gear: +N_t n - F e_t, +N_t tan(b_b), +N_t r_b2 + T_f2;
 * driver rotor (16): +plant.motor.torque(omega_16); load rotor (17): -plant.load.torque(omega_17).
+* back flanks (a mesh whose force has `back`): while the drive flank carries no normal force,
+  the back flanks touch along the line of action mirrored across the normal to the line of
+  centres u (its own copy here: n_b = -R n, e_b = -R e_t with R = 2 u u^T - I the reflection
+  across u); TE_b is the projection on n_b, the back deflection g = -b - TE_b, and with
+  (N_b, damping part, F, T_f1, T_f2) = mesh.force.back.evaluate(s, g, dg/dt) the driver gets
+  +N_b n_b + F e_b, +N_b tan(b_b), +N_b r_b1 + T_f1 and the driven gear the opposite forces,
+  -N_b r_b2 + T_f2 about its axis: the back flanks push the driver forward.
 
 Integration
 -----------
@@ -81,6 +88,8 @@ class ReferenceResult:
     wall_time_s : wall time of the time integration only (s).
     final_state : (36,) absolute state y = [q, v] at final_time_s.
     info : method, step, number of rhs calls, wall time of the sensor evaluation.
+    flanks : stage number -> (n,) int array, the flank carrying the load at each sample
+    (1 drive, 0 none, -1 back).
     """
 
     t: np.ndarray
@@ -89,6 +98,7 @@ class ReferenceResult:
     final_state: np.ndarray
     final_time_s: float
     info: dict = field(default_factory=dict)
+    flanks: dict = field(default_factory=dict)  # stage number -> (n,) flank in contact per sample
 
 
 @dataclass
@@ -141,12 +151,25 @@ class ReferenceModel:
                     ey,
                     mesh.force.evaluate,
                 )
+                + self._back_flank_data(mesh)
             )
         self._motor_torque = plant.motor.torque
         self._load_torque = plant.load.torque
         self.y0 = np.concatenate((np.asarray(plant.initial_positions, float), np.asarray(plant.speeds_rad_s, float)))
         self._w_nom = np.asarray(plant.speeds_rad_s, float).copy()
         self._zdot_ref = np.concatenate((self._w_nom, np.zeros(N_DOF)))
+
+    @staticmethod
+    def _back_flank_data(mesh):
+        """(b, n_b x, n_b y, e_b x, e_b y, back evaluate) of a mesh, or (inf, 0, 0, 0, 0, None)."""
+        back = mesh.force.back
+        if back is None:
+            return (math.inf, 0.0, 0.0, 0.0, 0.0, None)
+        u = np.asarray(mesh.kinematics.line_of_centres, dtype=float)
+        reflect = 2.0 * np.outer(u, u) - np.eye(2)
+        n_b = -reflect @ np.asarray(mesh.line_of_action, dtype=float)
+        e_b = -reflect @ np.asarray(mesh.sliding_direction, dtype=float)
+        return (float(mesh.force.backlash_m), float(n_b[0]), float(n_b[1]), float(e_b[0]), float(e_b[1]), back.evaluate)
 
     # ------------------------------------------------------------------ assembly
     def _assemble_bearings_and_shafts(self):
@@ -184,40 +207,45 @@ class ReferenceModel:
         """Generalized forces (list of 18 floats) and per-mesh values at the absolute state y (36,).
 
         Returns (f, meshes, t_motor, t_load) with meshes = [(te, te_rate, N_t, damping part, F,
-        T_f1, T_f2), ...] and the motor and load torques (N m, both positive when running).
+        T_f1, T_f2, deflection, deflection rate, e_x, e_y, flank), ...]: TE and its rate on the
+        drive line, the forces of the flank in contact (flank 1 drive, -1 back, 0 none), that
+        flank's deflection (TE, or -b - TE_b) and rate, and its sliding direction; and the
+        motor and load torques (N m, both positive when running).
         """
         f = (self._neg_kc @ y).tolist()
         yl = y.tolist()
+        o = N_DOF
         meshes = []
-        for ix1, iy1, iz1, it1, ix2, iy2, iz2, it2, rb1, rb2, nx, ny, tb, ex, ey, evaluate in self._mesh_data:
-            te = (
-                rb1 * yl[it1]
-                - rb2 * yl[it2]
-                + (yl[ix1] - yl[ix2]) * nx
-                + (yl[iy1] - yl[iy2]) * ny
-                + tb * (yl[iz1] - yl[iz2])
-            )
-            o = N_DOF
-            ter = (
-                rb1 * yl[o + it1]
-                - rb2 * yl[o + it2]
-                + (yl[o + ix1] - yl[o + ix2]) * nx
-                + (yl[o + iy1] - yl[o + iy2]) * ny
-                + tb * (yl[o + iz1] - yl[o + iz2])
-            )
+        for data in self._mesh_data:
+            ix1, iy1, iz1, it1, ix2, iy2, iz2, it2, rb1, rb2, nx, ny, tb, ex, ey, evaluate = data[:16]
+            dx, dy, dz = yl[ix1] - yl[ix2], yl[iy1] - yl[iy2], yl[iz1] - yl[iz2]
+            dvx, dvy, dvz = yl[o + ix1] - yl[o + ix2], yl[o + iy1] - yl[o + iy2], yl[o + iz1] - yl[o + iz2]
+            rolled = rb1 * yl[it1] - rb2 * yl[it2]
+            rolled_rate = rb1 * yl[o + it1] - rb2 * yl[o + it2]
+            te = rolled + dx * nx + dy * ny + tb * dz
+            ter = rolled_rate + dvx * nx + dvy * ny + tb * dvz
             n_t, damp, fr, t1, t2 = evaluate(rb1 * yl[it1], te, ter)
-            fx = n_t * nx - fr * ex
-            fy = n_t * ny - fr * ey
-            fz = n_t * tb
+            flank, gap, gap_rate, sx, sy = (1 if (n_t or damp or fr or t1 or t2) else 0), te, ter, ex, ey
+            sign = 1.0  # +1: the normal force pushes the driver back along n; -1: forward along n_b
+            backlash, bnx, bny, bex, bey, back_evaluate = data[16:]
+            if n_t == 0.0 and back_evaluate is not None:
+                back_gap = -backlash - (rolled + dx * bnx + dy * bny + tb * dz)
+                if back_gap > 0.0:
+                    gap, gap_rate = back_gap, -(rolled_rate + dvx * bnx + dvy * bny + tb * dvz)
+                    n_t, damp, fr, t1, t2 = back_evaluate(rb1 * yl[it1], gap, gap_rate)
+                    flank, sign, nx, ny, sx, sy = -1, -1.0, bnx, bny, bex, bey
+            fx = sign * n_t * nx - fr * sx
+            fy = sign * n_t * ny - fr * sy
+            fz = sign * n_t * tb
             f[ix1] -= fx
             f[iy1] -= fy
             f[iz1] -= fz
-            f[it1] += -n_t * rb1 + t1
+            f[it1] += -sign * n_t * rb1 + t1
             f[ix2] += fx
             f[iy2] += fy
             f[iz2] += fz
-            f[it2] += n_t * rb2 + t2
-            meshes.append((te, ter, n_t, damp, fr, t1, t2))
+            f[it2] += sign * n_t * rb2 + t2
+            meshes.append((te, ter, n_t, damp, fr, t1, t2, gap, gap_rate, sx, sy, flank))
         t_motor = self._motor_torque(yl[N_DOF + DRIVER])
         t_load = self._load_torque(yl[N_DOF + LOAD])
         f[DRIVER] += t_motor
@@ -253,13 +281,12 @@ class ReferenceModel:
         p_in = t_motor * vl[DRIVER]
         p_out = t_load * vl[LOAD]
         p_fric = p_mdamp = p_mel = 0.0
-        for md, (_te, ter, n_t, damp, fr, t1, t2) in zip(self._mesh_data, meshes):
+        for md, (_te, _ter, n_t, damp, fr, t1, t2, _gap, gap_rate, ex, ey, _flank) in zip(self._mesh_data, meshes):
             ix1, iy1, iz1, it1, ix2, iy2, iz2, it2 = md[:8]
-            ex, ey = md[13], md[14]
             # Power of the friction forces and torques on both gears; a loss is positive.
             p_fric -= fr * (ex * (vl[ix1] - vl[ix2]) + ey * (vl[iy1] - vl[iy2])) + t1 * vl[it1] + t2 * vl[it2]
-            p_mdamp += damp * ter
-            p_mel += (n_t - damp) * ter
+            p_mdamp += damp * gap_rate
+            p_mel += (n_t - damp) * gap_rate
         p_c = float(v @ (self.C @ v))
         return p_in, p_out, p_fric, p_mdamp, p_c, p_mel
 
@@ -292,7 +319,8 @@ class ReferenceModel:
         """Energies (J) at positions q (18,) and velocities v (18,).
 
         kinetic_j = 0.5 v.M.v; elastic_j = bearing and shaft springs, element by element;
-        mesh_elastic_approx_j = sum over meshes of 0.5 N_elastic TE, which is the stored energy
+        mesh_elastic_approx_j = sum over meshes of 0.5 N_elastic x the loaded flank's deflection (TE on
+        the drive flank, -b - TE_b on the back flank), which is the stored energy
         only when every slice gap is zero (N_elastic = K(s) TE); with wear gaps the slices carry
         0.5 k (TE - g)^2 each, which the tables do not give. The mesh springs are not
         conservative anyway (K depends on the roll position): `energy_balance` integrates the
@@ -309,7 +337,7 @@ class ReferenceModel:
         for sh in self.plant.shafts:
             elastic += 0.5 * sh.stiffness_nm_rad * (ql[sh.dof_a] - ql[sh.dof_b]) ** 2
         _, meshes, _, _ = self._core(np.concatenate((q, v)))
-        mesh = sum(0.5 * (n_t - damp) * te for (te, ter, n_t, damp, fr, t1, t2) in meshes)
+        mesh = sum(0.5 * (mv[2] - mv[3]) * mv[7] for mv in meshes)
         return {
             "kinetic_j": kinetic,
             "elastic_j": elastic,
@@ -444,9 +472,10 @@ class ReferenceModel:
             info.update(nfev=int(sol.nfev))
         wall = time.perf_counter() - wall0
         wall1 = time.perf_counter()
-        signals = self.sensors(t_out, z_out + np.array([self._y_ref(t) for t in t_out]))
+        flanks = {}
+        signals = self.sensors(t_out, z_out + np.array([self._y_ref(t) for t in t_out]), flanks)
         info["sensor_wall_s"] = time.perf_counter() - wall1
-        return ReferenceResult(t_out, signals, wall, z_end + self._y_ref(t_end), t_end, info)
+        return ReferenceResult(t_out, signals, wall, z_end + self._y_ref(t_end), t_end, info, flanks)
 
     @staticmethod
     def _rk4(fun, z, t_start_out, h, n_sub, n_out, t_end):
@@ -483,9 +512,10 @@ class ReferenceModel:
             raise ValueError("rk4: the output grid extends beyond the end of the integration")
         return out, z, nfev, t_start_out + n_steps * h
 
-    def sensors(self, t, y) -> dict:
+    def sensors(self, t, y, flanks=None) -> dict:
         """Sensor arrays (SIGNAL_NAMES, SI) at absolute states y (n, 36) (t (n,) unused: the
-        system is autonomous). Accelerations come from the equations of motion at each state."""
+        system is autonomous). Accelerations come from the equations of motion at each state.
+        A dict `flanks` receives, per stage number, the flank in contact at each state (n,)."""
         y = np.asarray(y, float)
         n = len(y)
         out = {name: np.empty(n) for name in SIGNAL_NAMES}
@@ -493,14 +523,18 @@ class ReferenceModel:
         acc_keys = [(name, dof(i, "y")) for i, name in enumerate(topo.vibration_sensors)]
         te_keys = [(topo.te_sensor(s), topo.normal_force_sensor(s)) for s in topo.stages]
         inv_m = self.inv_mass.tolist()
+        flank_rows = [np.zeros(n, dtype=np.int8) for _ in topo.stages]
+        if flanks is not None:
+            flanks.update(zip(topo.stages, flank_rows))
         for k in range(n):
             yk = y[k]
             f, meshes, t_motor, t_load = self._core(yk)
             for name, j in acc_keys:
                 out[name][k] = f[j] * inv_m[j]
-            for (te_name, nf_name), mv in zip(te_keys, meshes):
+            for (te_name, nf_name), mv, flank in zip(te_keys, meshes, flank_rows):
                 out[te_name][k] = mv[0]
                 out[nf_name][k] = mv[2]
+                flank[k] = mv[11]
             out["driver_speed_rad_s"][k] = yk[N_DOF + DRIVER]
             out["load_speed_rad_s"][k] = yk[N_DOF + LOAD]
             out["driver_torque_nm"][k] = t_motor

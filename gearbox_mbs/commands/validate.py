@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from ..config import MAX_DURATION_S, VALIDATE_DURATION_S, VALIDATE_SEVERITY, VALIDATE_TOLERANCE, load_config
-from ..validation import compare
+from ..validation import BACKLASH_DURATION_S, CASES, compare
 from .arguments import config_args, duration, number, severity
 
 
@@ -13,13 +13,24 @@ def add_parser(sub):
     p = sub.add_parser("validate", help="compare the Exudyn model with the 18-DoF reference")
     config_args(p)
     p.add_argument(
-        "--severity", type=severity, default=None, help=f"wear severity, 0..1 (default {VALIDATE_SEVERITY:g})"
+        "--case",
+        choices=CASES,
+        default="wear",
+        help="wear: the config from its loaded steady state (default); backlash: a light-load torque-reversal "
+        "transient with separations and back-flank impacts",
+    )
+    p.add_argument(
+        "--severity",
+        type=severity,
+        default=None,
+        help=f"wear severity, 0..1 (default {VALIDATE_SEVERITY:g}; 0 in the backlash case)",
     )
     p.add_argument(
         "--duration",
         type=duration,
-        default=VALIDATE_DURATION_S,
-        help=f"simulated time after settling (s), at most {MAX_DURATION_S:g} (default {VALIDATE_DURATION_S:g})",
+        default=None,
+        help=f"simulated time after settling (s), at most {MAX_DURATION_S:g} (default {VALIDATE_DURATION_S:g}; "
+        f"{BACKLASH_DURATION_S:g} in the backlash case)",
     )
     p.add_argument(
         "--tolerance",
@@ -39,20 +50,33 @@ def add_parser(sub):
 
 def run(args) -> int:
     config = load_config(args.config, args.preset)
-    severity = VALIDATE_SEVERITY if args.severity is None else args.severity
+    backlash = args.case == "backlash"
+    severity = (0.0 if backlash else VALIDATE_SEVERITY) if args.severity is None else args.severity
+    duration_s = (BACKLASH_DURATION_S if backlash else VALIDATE_DURATION_S) if args.duration is None else args.duration
     out = compare(
         config,
         severity=severity,
-        duration_s=args.duration,
+        duration_s=duration_s,
         tolerance=args.tolerance,
         reference_method=args.reference_method,
+        case=args.case,
     )
     if args.json:
         print(json.dumps(out, indent=2))
     else:
-        print(f"validate: severity {severity:g}, {args.duration:g} s after settling, reference {args.reference_method}")
+        print(
+            f"validate: case {args.case}, severity {severity:g}, {duration_s:g} s after settling, "
+            f"reference {args.reference_method}"
+        )
         for name, dev in out["per_sensor"].items():
-            print(f"  {name:28s} relative RMS deviation {dev:.2e}")
+            mark = "" if name in out["compared_sensors"] else "  (reported, not compared)"
+            print(f"  {name:28s} relative RMS deviation {dev:.2e}{mark}")
+        for stage, row in (out["contact"] or {}).items():
+            ex, ref = 100 * row["exudyn_back_fraction"], 100 * row["reference_back_fraction"]
+            print(
+                f"  {stage} flank in contact differs on {100 * row['disagreement']:.2f} % of the samples; "
+                f"back-flank contact {ex:.2f} % (Exudyn), {ref:.2f} % (reference)"
+            )
         for p in out["mesh_harmonic_peaks"]:
             print(
                 f"  peak {p['label']:5s} exudyn {p['exudyn_amplitude']:.4g}  reference {p['reference_amplitude']:.4g}"
