@@ -455,7 +455,8 @@ def static_state(plant: GearboxPlant, iterations=10) -> StaticState:
 
 def back_flank_positions(plant: GearboxPlant, preload=1.0) -> np.ndarray:
     """Plant coordinates (18,) (m, rad) with every mesh pressed on its back flanks by `preload`
-    (-, > 0) times the deflection its drive flanks carry in the loaded static state, as just
+    (-) times the deflection its drive flanks carry in the loaded static state (a negative
+    `preload` leaves the teeth that far inside the backlash), as just
     after a torque reversal of `preload` times the plant's load: the static positions with each
     driven gear and everything downstream of it turned forward until the back-flank deflection
     -b - TE_b is that (shafts untwisted by the turn, bearings as loaded).
