@@ -283,3 +283,41 @@ def test_backlash_case_is_a_light_load(config):
     assert cfg.load.torque_nm == pytest.approx(0.05 * config.load.torque_nm)
     assert cfg.solver.settle_time_s == 0.0
     assert dataclasses.replace(cfg, load=config.load, solver=config.solver) == config
+
+
+@pytest.mark.parametrize("helix_deg", [0.0, 15.0])
+def test_back_flank_phase_from_the_tooth_outline(helix_deg):
+    """The phase derivation (X1_d + X1_b = r_b1 (2 a_wt + psi_b)) against the tooth itself: gear 1's
+    transverse tooth outline in polar form, half-angle s / (2 r) + inv(a_t) - inv(a_r) at radius
+    r, turned to several angles; where its leading flank crosses the drive line of action and
+    its trailing flank the back line (both through the pitch point at a_wt, found by root
+    finding, no roll distances used) must sit at drive-path u and back-path c - u, c from
+    `back_flank_phase_m` with the nominal thicknesses (backlash = the geometric one), to 1e-12 m."""
+    from scipy.optimize import brentq
+
+    g = _stage_geometry(helix_angle_rad=math.radians(helix_deg))
+    g1 = g.gear1
+    a_wt, rb, at = g.working_pressure_angle_rad, g1.base_radius_m, g.transverse_pressure_angle_rad
+    pitch = np.array([rb / math.cos(a_wt), 0.0])  # line of centres along +x
+    drive_n = np.array([math.sin(a_wt), math.cos(a_wt)])
+    back_n = np.array([-math.sin(a_wt), math.cos(a_wt)])
+    c = back_flank_phase_m(g, geometric_backlash_m(g))
+
+    def crossing(centre_angle, side, direction):
+        def half_angle(r):
+            return g1.pitch_tooth_thickness_m / (2 * g1.pitch_radius_m) + involute(at) - involute(math.acos(rb / r))
+
+        def point(r):
+            phi = centre_angle + side * half_angle(r)
+            return r * np.array([math.cos(phi), math.sin(phi)])
+
+        normal = np.array([-direction[1], direction[0]])
+        r = brentq(lambda r: (point(r) - pitch) @ normal, rb * (1 + 1e-12), g1.tip_radius_m, xtol=1e-15)
+        return point(r)
+
+    tangent_drive = rb * np.array([math.cos(a_wt), -math.sin(a_wt)])
+    tangent_back = rb * np.array([math.cos(a_wt), math.sin(a_wt)])
+    for centre in np.linspace(-0.02, 0.02, 5):
+        u_drive = (crossing(centre, +1, drive_n) - tangent_drive) @ drive_n - g.start_of_contact_m
+        u_back = (crossing(centre, -1, back_n) - tangent_back) @ -back_n - g.start_of_contact_m
+        assert u_back == pytest.approx(c - u_drive, abs=1e-12)
