@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from user_forces.backlash import back_flank_phase_m, geometric_backlash_m, minimum_normal_backlash_m
 from user_forces.iso6336 import iso6336_stiffness
 from user_forces.lubrication import lubrication_regime
 from user_forces.mesh_stiffness import mesh_stiffness, slice_stiffness_table
@@ -47,7 +48,7 @@ from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, seed_wear_map
 
 from .config import GearboxConfig, GearConfig, StageConfig
 from .errors import ConfigError
-from .mesh_setup import PROFILE_POINTS
+from .mesh_setup import PROFILE_POINTS, stage_backlash_m
 
 TVMS_POINTS = 256  # roll positions per mesh period for the unworn TVMS
 REVOLUTION_POINTS_PER_PERIOD = 64  # roll positions per mesh period over a revolution (plot, CSV)
@@ -105,6 +106,7 @@ def mesh_report(config: GearboxConfig, stage_number: int, loaded=None, operating
             "slices": stage.slices,
             "units": "N/m along the transverse line of action; mean_per_width in N/(mm um)",
         },
+        "backlash": backlash_report(stage),
         "loaded": None,
     }
     if loaded is None:
@@ -123,6 +125,24 @@ def mesh_report(config: GearboxConfig, stage_number: int, loaded=None, operating
         )
     report.update(lubrication_report(config, stage_number, operating, loaded))
     return report
+
+
+def backlash_report(stage: StageConfig) -> dict:
+    """The stage's backlash (docs/model.md, "Backlash and back-flank contact"): `normal_m` (j_bn)
+    and `transverse_m` (b along the transverse line of action, the TE travel between the
+    flanks), `source` (`backlash_um` or the default), `iso_minimum_normal_m` (ISO/TR 10064-2),
+    `center_distance_opening_m` (transverse, from the centre distance over the backlash-free
+    one) and `back_flank_phase_m` (c: the back flank of drive-path position u is at c - u)."""
+    g = stage.geometry
+    b = stage_backlash_m(stage)
+    return {
+        "normal_m": b * math.cos(g.base_helix_angle_rad),
+        "transverse_m": b,
+        "source": "backlash_um" if stage.normal_backlash_m is not None else "ISO/TR 10064-2 minimum + opening",
+        "iso_minimum_normal_m": minimum_normal_backlash_m(g.center_distance_m, g.normal_module_m),
+        "center_distance_opening_m": geometric_backlash_m(g),
+        "back_flank_phase_m": back_flank_phase_m(g, b),
+    }
 
 
 def lubrication_report(config: GearboxConfig, stage_number: int, operating=None, loaded=None) -> dict:
@@ -556,6 +576,8 @@ def format_text(report: dict) -> str:
         f"  ISO 6336 c'_th / c'         {iso['c_prime_th']:10.3f} / {iso['c_prime']:.3f} N/(mm um)",
         f"  ISO 6336 c_gamma_alpha      {iso['c_gamma_alpha']:10.3f} N/(mm um)"
         f"  (c_gamma_beta {iso['c_gamma_beta']:.3f})",
+        f"  backlash normal / along LoA {r['backlash']['normal_m'] * 1e6:10.1f} / "
+        f"{r['backlash']['transverse_m'] * 1e6:.1f} um ({r['backlash']['source']})",
     ]
     fr, hz = r.get("friction"), r.get("hertz")
     if fr:

@@ -321,3 +321,17 @@ def test_back_flank_phase_from_the_tooth_outline(helix_deg):
         u_drive = (crossing(centre, +1, drive_n) - tangent_drive) @ drive_n - g.start_of_contact_m
         u_back = (crossing(centre, -1, back_n) - tangent_back) @ -back_n - g.start_of_contact_m
         assert u_back == pytest.approx(c - u_drive, abs=1e-12)
+
+
+def test_mesh_report_states_the_backlash(config):
+    """`gearbox-mbs mesh --json` `backlash`: the default's parts add up (ISO minimum / cos(b_b)
+    plus the opening), and a given backlash_um is reported as given."""
+    from gearbox_mbs.mesh_report import backlash_report
+
+    stage = config.stages[0]
+    r = backlash_report(stage)
+    cos_bb = math.cos(stage.geometry.base_helix_angle_rad)
+    assert r["transverse_m"] == pytest.approx(r["iso_minimum_normal_m"] / cos_bb + r["center_distance_opening_m"])
+    assert r["normal_m"] == pytest.approx(r["transverse_m"] * cos_bb)
+    given = backlash_report(load_config(overrides={"stage.1.backlash_um": 250.0}).stages[1])
+    assert given["source"] == "backlash_um" and given["normal_m"] == pytest.approx(250e-6, rel=1e-12)

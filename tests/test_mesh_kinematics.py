@@ -34,7 +34,11 @@ def plant():
 
 
 class RecordingForce:
-    """A stand-in for HelicalMeshForce: returns fixed forces and records what it was called with."""
+    """A stand-in for HelicalMeshForce: returns fixed forces and records what it was called with;
+    no back flanks (the back-flank paths: tests/test_backlash.py)."""
+
+    back = None
+    backlash_m = float("inf")
 
     def __init__(self, forces):
         self.forces, self.calls = tuple(float(f) for f in forces), []
