@@ -335,3 +335,22 @@ def test_mesh_report_states_the_backlash(config):
     assert r["normal_m"] == pytest.approx(r["transverse_m"] * cos_bb)
     given = backlash_report(load_config(overrides={"stage.1.backlash_um": 250.0}).stages[1])
     assert given["source"] == "backlash_um" and given["normal_m"] == pytest.approx(250e-6, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_validate_backlash_case_from_the_command_line():
+    """`gearbox-mbs validate --case backlash --reference-method rk4 --json`: exit 0, the JSON says
+    which sensors were compared (TE, speeds, torques, not the accelerations) and has the
+    per-stage contact comparison; the same algorithm at the same step agrees to 1e-6."""
+    import json
+
+    from tests.cli_runner import run_cli
+
+    proc = run_cli("validate", "--case", "backlash", "--reference-method", "rk4", "--duration", "0.01", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["case"]["name"] == "backlash" and out["case"]["severity"] == 0.0
+    assert "stage2_te_m" in out["compared_sensors"] and "gear1_acc_y_m_s2" not in out["compared_sensors"]
+    assert set(out["contact"]) == {"stage1", "stage2"}
+    assert out["max_relative_deviation"] < 1e-6
+    assert max(max(out["per_sensor"].values()), *(row["disagreement"] for row in out["contact"].values())) < 1e-6
