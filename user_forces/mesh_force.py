@@ -112,9 +112,9 @@ class HelicalMeshForce:
         do (deflection -b - TE_b > 0; N, F, T1, T2 are then the back flank's, to be applied
         along the back line of action) and 0 while the teeth are apart (all forces zero); a
         flank counts as carrying load while any of its forces is non-zero (the damping may
-        cancel N on the way out while friction still acts). The
-        back flank is tried only when the drive flank carries nothing: both cannot touch
-        while b exceeds the radial play of the gear centres."""
+        cancel N on the way out while friction still acts). The back flank is tried only when
+        the drive flank carries nothing: both cannot touch while b exceeds the radial play of
+        the gear centres."""
         out = self.evaluate(roll_position_m, te_m, te_rate_m_s)
         if any(out):
             return (1,) + out
