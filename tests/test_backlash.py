@@ -354,3 +354,49 @@ def test_validate_backlash_case_from_the_command_line():
     assert set(out["contact"]) == {"stage1", "stage2"}
     assert out["max_relative_deviation"] < 1e-6
     assert max(max(out["per_sensor"].values()), *(row["disagreement"] for row in out["contact"].values())) < 1e-6
+
+
+@pytest.mark.parametrize("zeta", [0.05, 0.2, 0.5])
+def test_impact_restitution_of_the_contact_law(plant, zeta):
+    """One tooth impact on the back flank's contact law, gears held at a table position: a mass
+    m arriving at v0 on N = k TE + c TE' (k the table's stiffness there, c the mesh damping,
+    no pull: the contact ends when N reaches zero) leaves at e v0 with the linear-dashpot
+    restitution e = exp(-(beta / omega) (pi - atan(2 beta omega / (omega^2 - beta^2)))),
+    beta = c / (2 m), omega^2 = k / m - beta^2 (Schwager and Poeschel 2007, beta below
+    omega_0 / sqrt 2). m is chosen for the damping ratio zeta; DOP853 at rtol 1e-12, within
+    1e-6 (the kink where N reaches zero is located by the step control)."""
+    from scipy.integrate import solve_ivp
+
+    back = plant.meshes[1].force.back
+    table = back.table
+    s0 = 7 * table.position_step_m  # a table point: the cubic there is the sample
+    k = back.evaluate(s0, 1e-6, 0.0)[0] / 1e-6
+    c = back.damping_ns_m
+    m = (c / (2 * zeta)) ** 2 / k
+    v0 = 0.05
+
+    def rhs(t, y):
+        return [y[1], -back.evaluate(s0, y[0], y[1])[0] / m]
+
+    def back_through_zero(t, y):
+        return y[0]
+
+    back_through_zero.terminal, back_through_zero.direction = True, -1
+    omega0 = math.sqrt(k / m)
+    sol = solve_ivp(
+        rhs,
+        (0.0, 20 * math.pi / omega0),
+        [0.0, v0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=[1e-18, 1e-14],
+        events=back_through_zero,
+        max_step=0.05 / omega0,
+    )
+    exit_velocity = sol.y_events[0][0][1]
+    beta = c / (2 * m)
+    omega = math.sqrt(omega0**2 - beta**2)
+    expected = math.exp(-(beta / omega) * (math.pi - math.atan(2 * beta * omega / (omega**2 - beta**2))))
+    assert -exit_velocity / v0 == pytest.approx(expected, rel=1e-6)
+    # Kelvin-Voigt without the no-pull rule would give exp(-pi beta / omega): a different number.
+    assert abs(expected - math.exp(-math.pi * beta / omega)) > 1e-3
