@@ -189,9 +189,14 @@ def simulate(
     time_step_s=None,
     progress=False,
     plant=None,
+    initial_state=None,
 ) -> SimulationResult:
     """Run the gearbox of `config` (severity 0..1 overrides wear.severity; durations in s,
     rates in Hz). `plant` replaces the plant built from config (for studies of variants).
+    `initial_state` (q, v), each (18,) plant coordinates (m, rad) and velocities (m/s, rad/s),
+    replaces the loaded static state and operating speeds at t = 0 (a continuation starting
+    from an earlier run's final state); the step and the natural frequencies stay those of the
+    operating point.
     Raises ConfigError for bad input before anything runs and SimulationFailed (with .partial,
     a SimulationResult marked failed) when the solution diverges."""
     require_dynamics(config, "simulate")
@@ -214,6 +219,8 @@ def simulate(
     end = max(so.settle_time_s, EDGE_SAMPLES / fs) + duration + EDGE_SAMPLES / fs
     check_run_size(h, end, omega_max, requested is not None)
     n_steps = int(round(end / h))
+    if initial_state is not None:
+        set_initial_state(model, *initial_state)
 
     ss = exu.SimulationSettings()
     ti = ss.timeIntegration
@@ -256,6 +263,16 @@ def simulate(
         reached = float(result.t[-1]) if len(result.t) else watch.last_time
         raise SimulationFailed(f"{watch.failure} (near t = {reached:.4f} s of {end:.4f} s)", partial=result)
     return result
+
+
+def set_initial_state(model, q, v):
+    """Start the Exudyn system `model` at plant coordinates `q` (18,) (m, rad) and velocities
+    `v` (18,) (m/s, rad/s) instead of those it was built with."""
+    data = model.mbs.systemData
+    for setter, values in ((data.SetODE2Coordinates, q), (data.SetODE2Coordinates_t, v)):
+        coordinates = np.zeros(data.ODE2Size())
+        coordinates[model.exudyn_index] = np.asarray(values, dtype=float)
+        setter(coordinates.tolist(), configuration=exu.ConfigurationType.Initial)
 
 
 def coordinate_name(index: int) -> str:
