@@ -27,6 +27,7 @@ from user_forces.mesh_stiffness import tooth_outline
 from user_forces.tooth_compliance import tooth_root_geometry
 from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 
+from .bifurcation_config import BifurcationConfig, parse_bifurcation
 from .errors import ConfigError
 
 DEFAULT_PRESET = "wind_turbine_rig"
@@ -307,6 +308,7 @@ class GearboxConfig:
     lubricant: LubricantConfig | None = None
     wear: WearConfig | None = None
     solver: SolverConfig | None = None
+    bifurcation: BifurcationConfig | None = None
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -546,6 +548,7 @@ def parse_config(data: dict) -> GearboxConfig:
         )
         so.finish()
         check_record_length(solver.duration_s, solver.settle_time_s, solver.sample_rate_hz)
+    bifurcation = parse_bifurcation(root.table("bifurcation")) if has_dynamics else None
     root.finish()
     return GearboxConfig(
         material,
@@ -557,6 +560,7 @@ def parse_config(data: dict) -> GearboxConfig:
         lubricant,
         wear,
         solver,
+        bifurcation,
         source=copy.deepcopy(data),
     )
 

@@ -28,7 +28,7 @@ from . import __version__
 from .errors import ConfigError
 
 MARKER_NAME = ".gearbox-mbs-run"
-KINDS = ("run", "sweep", "case", "figures")
+KINDS = ("run", "sweep", "case", "figures", "bifurcation")
 PNG_TEXT_KEY = "gearbox-mbs"  # tEXt chunk key that marks a PNG this program wrote
 # What a run (or case) and a sweep folder hold when this program wrote them (run_files, sweep):
 # a folder with anything else in it is not replaced whole, so a file a user added survives.
@@ -37,6 +37,11 @@ RUN_FILES = frozenset(
 )
 SWEEP_FILES = frozenset(
     {MARKER_NAME, "sweep.csv", "sweep.csv.tmp", "sweep.png", "sweep_manifest.json", "sweep_manifest.json.tmp"}
+)
+# A bifurcation folder (gearbox_mbs.bifurcation): its tables, figures, manifest and step records.
+BIFURCATION_FILE = re.compile(
+    r"^(bifurcation\.csv|bifurcation_steps\.csv|bifurcation\.png|summary\.json|bifurcation_manifest\.json"
+    r"|step_(up|down)_\d{4}\.npz|portrait_[0-9A-Za-z.+-]+\.png)(\.tmp)?$"
 )
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<what>tmp|old)-(?P<pid>\d+)-[0-9A-Za-z_]+$")
 
@@ -74,6 +79,9 @@ def foreign_entry(folder, kind: str) -> str | None:
                 return f"{entry.name}/{inner}"
         elif _LEFTOVER.match(entry.name) and entry.is_dir() and marker_kind(entry) is not None:
             continue  # a killed write's temp folder, cleaned by clean_leftovers
+        elif kind == "bifurcation":
+            if not (entry.name == MARKER_NAME or BIFURCATION_FILE.match(entry.name)) or not entry.is_file():
+                return entry.name
         elif entry.name not in (SWEEP_FILES if kind == "sweep" else RUN_FILES) or not entry.is_file():
             return entry.name
     return None
