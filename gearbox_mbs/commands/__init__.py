@@ -12,10 +12,10 @@ import warnings
 
 from ..config import require_dynamics_sections
 from ..errors import ConfigError, SimulationFailed
-from . import mesh, simulate, sweep, validate
+from . import bifurcation, mesh, simulate, sweep, validate
 from .arguments import Parser
 
-COMMANDS = {"mesh": mesh, "simulate": simulate, "validate": validate, "sweep": sweep}
+COMMANDS = {"mesh": mesh, "simulate": simulate, "validate": validate, "sweep": sweep, "bifurcation": bifurcation}
 
 
 def build_parser():

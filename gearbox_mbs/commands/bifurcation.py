@@ -1,0 +1,125 @@
+"""`gearbox-mbs bifurcation`: Poincare points of the transmission error against a swept input
+speed or load torque, up and down, by quasi-static continuation."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..bifurcation import run_bifurcation
+from ..bifurcation_config import DIRECTIONS, MAX_MESH_PERIODS, MAX_STEPS, PARAMETERS, SPEED_RPM, TORQUE_NM
+from ..config import SAMPLE_RATE_HZ, check_number, load_config
+from ..errors import ConfigError
+from .arguments import config_args, number, severity
+from .simulate import WEAR_MODELS
+
+FLAG_KEYS = (
+    ("parameter", "bifurcation.parameter"),
+    ("steps", "bifurcation.steps"),
+    ("direction", "bifurcation.direction"),
+    ("settle_periods", "bifurcation.settle_mesh_periods"),
+    ("record_periods", "bifurcation.record_mesh_periods"),
+    ("section_phase", "bifurcation.section_phase"),
+    ("stage", "bifurcation.stage"),
+    ("wear_model", "wear.model"),
+    ("severity", "wear.severity"),
+    ("sample_rate", "solver.sample_rate_hz"),
+)
+
+
+def number_list(text):
+    """argparse type for --portraits: a non-empty comma-separated list of finite numbers."""
+    items = [v.strip() for v in text.split(",")]
+    if not text.strip() or "" in items:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed a comma-separated list of numbers, e.g. 2200,2800")
+    return [number()(v) for v in items]
+
+
+def add_parser(sub):
+    p = sub.add_parser("bifurcation", help="bifurcation diagram: Poincare TE points over a swept speed or torque")
+    config_args(p)
+    p.add_argument("--parameter", choices=PARAMETERS, help="swept parameter: input speed (rpm) or load torque (N m)")
+    p.add_argument("--from", dest="start", type=number(), metavar="X", help="start of the range (rpm or N m)")
+    p.add_argument("--to", dest="stop", type=number(), metavar="Y", help="end of the range (rpm or N m), above --from")
+    p.add_argument("--steps", type=number(2, MAX_STEPS, integer=True), help=f"parameter values, 2..{MAX_STEPS}")
+    p.add_argument("--direction", choices=DIRECTIONS, help="up, down or both branches (default both)")
+    p.add_argument(
+        "--settle-periods",
+        type=number(0, MAX_MESH_PERIODS, integer=True),
+        help="mesh periods (of the slower mesh) discarded per step, 0..1e6",
+    )
+    p.add_argument(
+        "--record-periods",
+        type=number(8, MAX_MESH_PERIODS, integer=True),
+        help="mesh periods recorded per step, 8..1e6",
+    )
+    p.add_argument(
+        "--section-phase", type=number(0.0, 1.0, high_open=True), help="mesh phase of the Poincare section, [0, 1)"
+    )
+    p.add_argument("--stage", type=number(1, 2, integer=True), help="stage of the diagram and the jumps, 1 or 2")
+    p.add_argument("--portraits", type=number_list, default=[], metavar="X,Y", help="phase portraits at these values")
+    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
+    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+    p.add_argument(
+        "--sample-rate",
+        type=number(*SAMPLE_RATE_HZ),
+        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
+    )
+    p.add_argument("--resume", action="store_true", help="continue the chains from the step records in --out")
+    p.add_argument(
+        "--out",
+        default="runs/bifurcation",
+        help="bifurcation folder (default runs/bifurcation): new, empty, or an earlier one of this program",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def bifurcation_overrides(args):
+    """Config overrides (dotted keys) from the flags; --from and --to go to the range keys of the
+    swept parameter (from the flag, else the config), checked against that parameter's range."""
+    over = {key: getattr(args, flag) for flag, key in FLAG_KEYS if getattr(args, flag, None) is not None}
+    if args.start is None and args.stop is None:
+        return over
+    parameter = args.parameter or load_config(args.config, args.preset, over).bifurcation.parameter
+    unit, (low, high), low_open = ("rpm", SPEED_RPM, True) if parameter == "speed" else ("nm", TORQUE_NM, False)
+    for flag, value, end in (("--from", args.start, "from"), ("--to", args.stop, "to")):
+        if value is not None:
+            over[f"bifurcation.{end}_{unit}"] = check_number(
+                f"{flag} ({parameter}, {'rpm' if unit == 'rpm' else 'N m'})",
+                value,
+                low=low,
+                high=high,
+                low_open=low_open,
+            )
+    if args.start is not None and args.stop is not None and not args.start < args.stop:
+        raise ConfigError(
+            f"--from {args.start:g} --to {args.stop:g}: allowed --from < --to (--direction sets the order)"
+        )
+    return over
+
+
+def run(args) -> int:
+    summary = run_bifurcation(
+        config=args.config,
+        preset=args.preset,
+        overrides=bifurcation_overrides(args),
+        out=args.out,
+        resume=args.resume,
+        portraits=args.portraits,
+        progress=not args.quiet,
+    )
+    failed = {b: s["errors"] for b, s in summary["branches"].items() if s["errors"]}
+    if args.json:
+        print((Path(args.out) / "summary.json").read_text().rstrip())  # NaN already written as null
+    else:
+        print(f"{args.out}: bifurcation over {summary['parameter']} ({summary['unit']})")
+        for branch, s in summary["branches"].items():
+            jumps = ", ".join(f"{j['from']:.6g} -> {j['to']:.6g}" for j in s["jumps"]) or "none"
+            print(f"  {branch}: {len(s['parameter_values'])} steps, jumps {jumps}")
+        differ = summary["branches_differ_at"]
+        print(f"  up and down differ at: {', '.join(f'{v:.6g}' for v in differ) or 'none'}")
+    for branch, errors in failed.items():
+        print(f"gearbox-mbs: {branch} branch stopped at a failed step: {errors[0][:300]}", file=sys.stderr)
+    return 1 if failed else 0
