@@ -167,6 +167,22 @@ CONFIG_CASES = [
     ("teeth-missing", _delete(D1 + ("teeth",)), "stage[0].driver.teeth"),
     # Accepted by the geometry (above the undercut limit) but the mate's tip reaches the fillet.
     ("form-circle-interference", _set(("stage", 1, "driver", "profile_shift"), -1.0), "stage[1].driven.profile_shift"),
+    ("bifurcation-parameter-unknown", _set(("bifurcation",), {"parameter": "wear"}), "bifurcation.parameter"),
+    ("bifurcation-steps-one", _set(("bifurcation",), {"steps": 1}), "bifurcation.steps"),
+    ("bifurcation-steps-fraction", _set(("bifurcation",), {"steps": 10.5}), "bifurcation.steps"),
+    ("bifurcation-speed-zero", _set(("bifurcation",), {"from_rpm": 0.0}), "bifurcation.from_rpm"),
+    ("bifurcation-speed-nan", _set(("bifurcation",), {"to_rpm": NAN}), "bifurcation.to_rpm"),
+    ("bifurcation-torque-huge", _set(("bifurcation",), {"parameter": "torque", "to_nm": 1e9}), "bifurcation.to_nm"),
+    ("bifurcation-range-reversed", _set(("bifurcation",), {"from_rpm": 300.0, "to_rpm": 100.0}), "from_rpm < to_rpm"),
+    ("bifurcation-range-of-other", _set(("bifurcation",), {"parameter": "torque", "from_rpm": 100.0}), "from_rpm"),
+    ("bifurcation-direction-unknown", _set(("bifurcation",), {"direction": "sideways"}), "bifurcation.direction"),
+    ("bifurcation-phase-one", _set(("bifurcation",), {"section_phase": 1.0}), "bifurcation.section_phase"),
+    ("bifurcation-stage-three", _set(("bifurcation",), {"stage": 3}), "bifurcation.stage"),
+    ("bifurcation-record-short", _set(("bifurcation",), {"record_mesh_periods": 4}), "bifurcation.record_mesh"),
+    ("bifurcation-record-below-period", _set(("bifurcation",), {"max_period": 40}), "2 x bifurcation.max_period"),
+    ("bifurcation-tolerance-zero", _set(("bifurcation",), {"period_tolerance": 0.0}), "bifurcation.period_tolerance"),
+    ("bifurcation-jump-ratio-one", _set(("bifurcation",), {"jump_ratio": 1.0}), "bifurcation.jump_ratio"),
+    ("bifurcation-unknown-key", _set(("bifurcation",), {"from": 100.0}), "bifurcation.from"),
 ]
 
 
@@ -284,6 +300,7 @@ def test_mesh_only_config_refused_by_the_dynamics_commands(argv, tmp_path, monke
 SIM = ["simulate", "--out", "out"]
 VAL = ["validate", "--reference-method", "rk4"]
 SWEEP = ["sweep", "--out", "out", "--jobs", "1", "--duration", "0.01"]
+BIF = ["bifurcation", "--out", "out", "--steps", "2"]
 FLAG_CASES = [
     ("mesh-stage-0", ["mesh", "--stage", "0"], "--stage"),
     ("mesh-stage-3", ["mesh", "--stage", "3"], "--stage"),
@@ -357,6 +374,21 @@ FLAG_CASES = [
         "bearing[1].radial_stiffness_n_m",
     ),
     ("sweep-param-unknown-key", SWEEP + ["--param", "load.torque=80"], "load.torque"),
+    ("bifurcation-parameter-unknown", BIF + ["--parameter", "wear"], "--parameter"),
+    ("bifurcation-from-nan", BIF + ["--from", "nan"], "--from"),
+    ("bifurcation-from-zero", BIF + ["--from", "0"], "--from"),
+    ("bifurcation-to-huge-torque", BIF + ["--parameter", "torque", "--to", "1e9"], "--to"),
+    ("bifurcation-range-reversed", BIF + ["--from", "300", "--to", "200"], "--from"),
+    ("bifurcation-steps-one", BIF + ["--steps", "1"], "--steps"),
+    ("bifurcation-steps-fraction", BIF + ["--steps", "2.5"], "--steps"),
+    ("bifurcation-direction-unknown", BIF + ["--direction", "sideways"], "--direction"),
+    ("bifurcation-settle-negative", BIF + ["--settle-periods=-1"], "--settle-periods"),
+    ("bifurcation-record-short", BIF + ["--record-periods", "4"], "--record-periods"),
+    ("bifurcation-phase-one", BIF + ["--section-phase", "1"], "--section-phase"),
+    ("bifurcation-stage-three", BIF + ["--stage", "3"], "--stage"),
+    ("bifurcation-portraits-empty-entry", BIF + ["--portraits", "100,,200"], "--portraits"),
+    ("bifurcation-portraits-outside", BIF + ["--portraits", "5000"], "--portraits"),
+    ("bifurcation-sample-rate-coarse", BIF + ["--from", "1000", "--to", "2000"], "solver.sample_rate_hz"),
 ]
 
 
