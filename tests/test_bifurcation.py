@@ -1,0 +1,197 @@
+"""Bifurcation by quasi-static continuation (gearbox_mbs.bifurcation): the continuation itself,
+the softening jump of a gear pair that loses contact, resume, determinism and failed steps
+(docs/checks.md, "Bifurcation diagrams"; docs/model.md, "Bifurcation diagrams")."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gearbox_mbs import bifurcation, commands, simulation
+from gearbox_mbs.config import load_config
+from gearbox_mbs.errors import ConfigError, SimulationFailed
+from gearbox_mbs.plant import gearbox_plant
+from gearbox_mbs.reference import ReferenceModel
+
+# A stage-1-dominated gearbox (docs/checks.md, "Bifurcation diagrams"): the preset with a spur
+# first stage (stiffness ripple 56 % of the mean, the strong parametric excitation of a spur
+# pair), a 10 kg, 0.01 kg m^2 stage-1 pinion (its mesh mode, 91 % of whose strain energy is in
+# mesh 1, falls from 9.4 kHz to 2.97 kHz, where 40 mesh periods take 13 ms), light load
+# (20 N m at the output, 21 % of the preset's), mesh damping ratio 0.02, no friction, no wear,
+# 40 kHz output (13 samples per mesh period at the resonance).
+SCALED = {
+    "stage.0.helix_angle_deg": 0.0,
+    "stage.0.driven.mass_kg": 10.0,
+    "stage.0.driven.inertia_kg_m2": 0.01,
+    "load.torque_nm": 20.0,
+    "stage.0.mesh_damping_ratio": 0.02,
+    "lubricant.friction_model": "none",
+    "wear.model": "none",
+    "solver.sample_rate_hz": 40000.0,
+}
+
+
+def _files(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_a_run_continued_from_a_final_state_is_the_uninterrupted_run():
+    # A (0.01 s settle, 0.02 s), then B started from A's last state (0.01 s settle, 0.01 s
+    # record) against one run C of 0.05 s: B's record is C's last 0.01 s. Only rounding may
+    # differ (measured 3.5e-12 of the TE's peak-to-peak); 1e-9 allows for other BLAS builds.
+    over = {"solver.settle_time_s": 0.01, "wear.model": "none"}
+    a = simulation.simulate(load_config(None, None, {**over, "solver.duration_s": 0.02}))
+    b = simulation.simulate(
+        load_config(None, None, {**over, "solver.duration_s": 0.01}), initial_state=(a.q[-1], a.v[-1])
+    )
+    c = simulation.simulate(load_config(None, None, {**over, "solver.duration_s": 0.04}))
+    te_b = b.signals["stage1_te_m"]
+    te_c = np.interp(b.t + a.t[-1], c.t, c.signals["stage1_te_m"])
+    assert np.max(np.abs(te_b - te_c)) < 1e-9 * np.ptp(c.signals["stage1_te_m"])
+
+
+def test_synchronous_speed_gives_the_requested_input_speed():
+    # The plant's lossless operating point at the computed synchronous speed runs the input at
+    # the requested speed (the Kloss slip depends on the torque alone), to rounding.
+    base = load_config(None, None, {"bifurcation.parameter": "speed"})
+    for rpm in (150.0, 1234.5):
+        plant = gearbox_plant(bifurcation.step_config(base, rpm * bifurcation.RPM))
+        assert plant.speeds_rad_s[16] / bifurcation.RPM == pytest.approx(rpm, rel=1e-9)
+
+
+def _scaled_run(tmp_path, name, extra, **kw):
+    over = {**SCALED, **extra}
+    return bifurcation.run_bifurcation(overrides=over, out=tmp_path / name, progress=False, **kw)
+
+
+SHORT = {
+    "bifurcation.from_rpm": 2200.0,
+    "bifurcation.to_rpm": 2600.0,
+    "bifurcation.steps": 3,
+    "bifurcation.direction": "up",
+    "bifurcation.settle_mesh_periods": 20,
+    "bifurcation.record_mesh_periods": 32,
+}
+
+
+def test_same_settings_same_result_and_resume_continues_from_the_records(tmp_path):
+    first = _scaled_run(tmp_path, "a", SHORT)
+    second = _scaled_run(tmp_path, "b", SHORT)
+    table = (tmp_path / "a" / "bifurcation.csv").read_text()
+    assert table == (tmp_path / "b" / "bifurcation.csv").read_text()
+    assert first["branches"] == second["branches"]
+    # A killed run: the last step's record missing. --resume runs that step again from the
+    # stored state of the one before, and the table is the same as the uninterrupted one's.
+    (tmp_path / "b" / "step_up_0002.npz").unlink()
+    resumed = _scaled_run(tmp_path, "b", SHORT, resume=True)
+    assert (tmp_path / "b" / "bifurcation.csv").read_text() == table
+    assert resumed["branches"] == first["branches"]
+    assert len(table.splitlines()) > 1 + 3 * 2 * 30  # header + 3 steps x 2 stages x >= 30 points
+    with pytest.raises(ConfigError, match="bifurcation.steps = 3, this run asks 4"):
+        _scaled_run(tmp_path, "b", {**SHORT, "bifurcation.steps": 4}, resume=True)
+
+
+def test_a_diverged_step_stops_its_branch_and_not_the_other(tmp_path, monkeypatch):
+    # A divergence is forced at the top speed: the first step of the down branch, the last of
+    # the up branch. The workers are forked, so they see the patched simulate.
+    real = simulation.simulate
+    top = bifurcation.synchronous_speed_for(load_config(None, None, SCALED), 2600.0 * bifurcation.RPM)
+
+    def diverging(config, **kw):
+        if math.isclose(config.driver.synchronous_speed_rad_s, top, rel_tol=1e-9):
+            raise SimulationFailed("the solution became NaN or infinite (forced)")
+        return real(config, **kw)
+
+    monkeypatch.setattr(simulation, "simulate", diverging)
+    summary = _scaled_run(tmp_path, "f", {**SHORT, "bifurcation.direction": "both"})
+    up, down = summary["branches"]["up"], summary["branches"]["down"]
+    assert up["status"] == ["ok", "ok", "failed"]
+    assert down["status"] == ["failed"]
+    assert "forced" in down["errors"][0]
+    names = _files(tmp_path / "f")
+    assert "step_down_0000.npz" in names and "step_down_0001.npz" not in names
+    steps = (tmp_path / "f" / "bifurcation_steps.csv").read_text()
+    assert steps.count(",failed,") == 2 * 2  # two failed steps, a row per stage
+
+
+def test_command_writes_the_tables_figures_and_prints_the_summary(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "scaled.toml"
+    from gearbox_mbs.config import load_preset_data, set_dotted, to_toml
+
+    data = load_preset_data("wind_turbine_rig")
+    for key, value in SCALED.items():
+        set_dotted(data, key, value)
+    cfg.write_text(to_toml(data))
+    argv = ["bifurcation", str(cfg), "--from", "2200", "--to", "2600", "--steps", "2", "--settle-periods", "10"]
+    argv += ["--record-periods", "16", "--portraits", "2400", "--out", "out", "--json", "--quiet"]
+    assert commands.main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["branches"]["up"]["parameter_values"] == [2200.0, 2600.0]
+    assert summary["branches"]["down"]["parameter_values"] == [2600.0, 2200.0]
+    assert set(summary["branches"]["up"]) >= {"period", "distinct_points", "jumps", "te_rms_m", "separated_fraction"}
+    assert _files(tmp_path / "out") == sorted(
+        [".gearbox-mbs-run", "bifurcation.csv", "bifurcation.png", "bifurcation_manifest.json"]
+        + ["bifurcation_steps.csv", "portrait_2400.png", "summary.json"]
+        + [f"step_{b}_000{i}.npz" for b in ("up", "down") for i in (0, 1)]
+    )
+    header = (tmp_path / "out" / "bifurcation.csv").read_text().splitlines()[0]
+    assert header == "parameter_value,branch,step,stage,sample,time_s,te_m,te_rate_m_s"
+
+
+@pytest.mark.slow
+def test_light_load_mesh_resonance_jumps_up_and_down_at_different_speeds(tmp_path):
+    # Kahraman & Singh 1990 (J. Sound Vib. 142(1)): a gear pair that loses contact near its mesh
+    # resonance is a softening oscillator: the response bends to lower speeds, and a slow sweep
+    # up stays on the low (in-contact) branch and jumps up, a sweep down stays on the high
+    # (separating) branch and jumps down at a lower speed; between the jumps the two differ,
+    # outside they agree. Here: SCALED, 1800..3000 rpm in 100 rpm steps (mesh frequency 1770 to
+    # 2950 Hz, the linear resonance of the mesh mode at 2968 Hz = 3019 rpm), 100 mesh periods
+    # settled per step (5 decay times of the mode at zeta = 0.02), 40 recorded.
+    summary = _scaled_run(
+        tmp_path,
+        "k",
+        {
+            "bifurcation.from_rpm": 1800.0,
+            "bifurcation.to_rpm": 3000.0,
+            "bifurcation.steps": 13,
+            "bifurcation.settle_mesh_periods": 100,
+            "bifurcation.record_mesh_periods": 40,
+        },
+    )
+    up, down = summary["branches"]["up"], summary["branches"]["down"]
+    assert up["status"] == down["status"] == ["ok"] * 13
+    rms_up = dict(zip(up["parameter_values"], up["te_rms_m"]))
+    rms_down = dict(zip(down["parameter_values"], down["te_rms_m"]))
+    sep_down = dict(zip(down["parameter_values"], down["separated_fraction"]))
+    # Separation: the high branch is out of contact a large part of each mesh period (measured
+    # 0.4-0.6); the low branch near 1800 rpm stays in contact.
+    assert max(sep_down.values()) > 0.3
+    assert sep_down[1800.0] == 0.0
+    # Jumps: up jumps up, down jumps down, at a lower speed (the hysteresis loop of softening).
+    up_jumps = [j for j in up["jumps"] if j["te_rms_after_m"] > j["te_rms_before_m"]]
+    down_jumps = [j for j in down["jumps"] if j["te_rms_after_m"] < j["te_rms_before_m"]]
+    assert up_jumps and down_jumps
+    assert min(j["from"] for j in up_jumps) > max(j["from"] for j in down_jumps)
+    # The branches differ (by the jump ratio 1.5) over an interval of at least 300 rpm ...
+    differ = summary["branches_differ_at"]
+    assert len(differ) >= 4 and max(differ) - min(differ) >= 300.0
+    # ... and agree away from it, within 3 % (unsettled remainder: 5 decay times, e^-5 < 1 %).
+    outside = [v for v in rms_up if v < min(differ) - 150.0 or v > max(differ) + 150.0]
+    assert len(outside) >= 4
+    for v in outside:
+        assert rms_down[v] == pytest.approx(rms_up[v], rel=0.03), v
+    # Softening: the largest response lies more than 10 % below the linear resonance speed of
+    # the mode with most of its strain energy in mesh 1.
+    plant = gearbox_plant(load_config(None, None, SCALED))
+    ref = ReferenceModel(plant)
+    freqs, shapes = ref.linear_modes("mean")
+    g = ref.te_gradient(0)
+    mesh_share = (g @ shapes) ** 2 * plant.meshes[0].stage_mesh.table.mean_stiffness_n_m / freqs**2
+    f_mode = freqs[int(np.argmax(mesh_share))]
+    linear_rpm = f_mode * 60.0 / plant.meshes[0].stage_mesh.stage.driver.teeth
+    peak_rpm = max(rms_down, key=rms_down.get)
+    assert peak_rpm < 0.9 * linear_rpm
+    # Away from the folds the response repeats every mesh period (period 1).
+    assert up["period"][0] == down["period"][0] == 1
