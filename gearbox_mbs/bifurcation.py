@@ -30,11 +30,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from . import __version__, poincare
 from .config import GearboxConfig, load_config, parse_config, set_dotted
 from .errors import ConfigError, SimulationFailed
-from .output_dirs import clean_leftovers, commit_dir, make_temp_dir, prepare_output_dir, write_marker
+from .output_dirs import BIFURCATION_FILE, clean_leftovers, commit_dir, make_temp_dir, prepare_output_dir, write_marker
 
 MANIFEST_NAME = "bifurcation_manifest.json"
 UNITS = {"speed": "rpm", "torque": "N m"}
@@ -126,7 +127,7 @@ def stage_response(plant, t, q, v, bif):
         pitch = mesh.stage_mesh.stage.geometry.base_pitch_m
         ts = poincare.section_times(t, sig.roll_position_m, roll_rate, pitch, bif.section_phase)
         te_p = poincare.sample_at(t, sig.te_m, sig.te_rate_m_s, ts)
-        rate_p = np.interp(ts, t, sig.te_rate_m_s)
+        rate_p = CubicSpline(t, sig.te_rate_m_s)(ts)  # the TE's acceleration is not stored
         ptp = float(np.ptp(sig.te_m))
         tol = bif.period_tolerance * ptp
         force = sig.normal_force_n
@@ -336,6 +337,9 @@ def run_bifurcation(
         if state != "ours":
             write_marker(out, "bifurcation")
         clean_leftovers(out)
+        for tmp in out.glob("*.tmp"):  # a killed run's unfinished file; every record is whole
+            if BIFURCATION_FILE.match(tmp.name):
+                tmp.unlink()
     from .run_files import write_json
 
     write_json(
@@ -382,26 +386,27 @@ def _check_sampling(base, start, stop):
 
 def _run_branches(specs):
     """The branches' metas ({branch: [meta, ...]}): in parallel worker processes (one per branch,
-    at most the available cores), else in this process. Ctrl-C or SIGTERM kill the workers."""
+    at most the available cores), else in this process. SIGTERM becomes KeyboardInterrupt
+    meanwhile; either kills the workers (the records on disk are whole, `--resume` goes on)."""
     from .sweep import _make_pool, _raise_interrupt, _stop_pool, available_cores
 
-    workers = min(len(specs), available_cores())
-    pool = _make_pool("process", workers)
-    if pool is None:
-        return {s["branch"]: run_branch(s) for s in specs}
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
     try:
-        futures = {s["branch"]: pool.submit(run_branch, s) for s in specs}
-        metas = {b: f.result() for b, f in futures.items()}
-    except BaseException:
-        _stop_pool(pool)
-        raise
+        pool = _make_pool("process", min(len(specs), available_cores()))
+        if pool is None:
+            return {s["branch"]: run_branch(s) for s in specs}
+        try:
+            futures = {s["branch"]: pool.submit(run_branch, s) for s in specs}
+            metas = {b: f.result() for b, f in futures.items()}
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        pool.shutdown()
+        return metas
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)
-    pool.shutdown()
-    return metas
 
 
 # ----------------------------------------------------------------------------- outputs

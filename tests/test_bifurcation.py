@@ -117,13 +117,7 @@ def test_a_diverged_step_stops_its_branch_and_not_the_other(tmp_path, monkeypatc
 
 def test_command_writes_the_tables_figures_and_prints_the_summary(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    cfg = tmp_path / "scaled.toml"
-    from gearbox_mbs.config import load_preset_data, set_dotted, to_toml
-
-    data = load_preset_data("wind_turbine_rig")
-    for key, value in SCALED.items():
-        set_dotted(data, key, value)
-    cfg.write_text(to_toml(data))
+    cfg = _scaled_toml(tmp_path)
     argv = ["bifurcation", str(cfg), "--from", "2200", "--to", "2600", "--steps", "2", "--settle-periods", "10"]
     argv += ["--record-periods", "16", "--portraits", "2400", "--out", "out", "--json", "--quiet"]
     assert commands.main(argv) == 0
@@ -195,3 +189,58 @@ def test_light_load_mesh_resonance_jumps_up_and_down_at_different_speeds(tmp_pat
     assert peak_rpm < 0.9 * linear_rpm
     # Away from the folds the response repeats every mesh period (period 1).
     assert up["period"][0] == down["period"][0] == 1
+
+
+def _scaled_toml(folder):
+    from gearbox_mbs.config import load_preset_data, set_dotted, to_toml
+
+    data = load_preset_data("wind_turbine_rig")
+    for key, value in SCALED.items():
+        set_dotted(data, key, value)
+    path = folder / "scaled.toml"
+    path.write_text(to_toml(data))
+    return path
+
+
+def test_a_killed_run_leaves_whole_records_and_resume_finishes_it(tmp_path):
+    # SIGTERM after the second of six steps: exit 130, the records written are whole, nothing
+    # else; --resume finishes the chain and its table is that of an uninterrupted run.
+    import signal
+    import subprocess
+    import sys
+
+    from tests.cli_runner import REPO
+
+    cfg = _scaled_toml(tmp_path)
+    args = ["bifurcation", str(cfg), "--from", "2200", "--to", "2700", "--steps", "6", "--direction", "up"]
+    args += ["--settle-periods", "20", "--record-periods", "16"]
+    env = {"PYTHONPATH": str(REPO), "MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gearbox_mbs", *args, "--out", str(tmp_path / "k")],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        env=env,
+    )
+    for line in proc.stderr:
+        if "up 2/6" in line:
+            proc.send_signal(signal.SIGTERM)
+            break
+    proc.stderr.read()
+    assert proc.wait(timeout=120) == 130
+    names = _files(tmp_path / "k")
+    records = [n for n in names if n.startswith("step_up_")]
+    assert 2 <= len(records) < 6
+    assert all(bifurcation.read_record(tmp_path / "k" / n) is not None for n in records)
+    assert "summary.json" not in names and not [n for n in names if n.endswith(".tmp")]
+    over = {
+        "bifurcation.from_rpm": 2200.0,
+        "bifurcation.to_rpm": 2700.0,
+        "bifurcation.steps": 6,
+        "bifurcation.direction": "up",
+        "bifurcation.settle_mesh_periods": 20,
+        "bifurcation.record_mesh_periods": 16,
+    }
+    bifurcation.run_bifurcation(config=cfg, out=tmp_path / "k", resume=True, progress=False, overrides=over)
+    bifurcation.run_bifurcation(config=cfg, out=tmp_path / "whole", progress=False, overrides=over)
+    assert (tmp_path / "k" / "bifurcation.csv").read_text() == (tmp_path / "whole" / "bifurcation.csv").read_text()
