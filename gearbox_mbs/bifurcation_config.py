@@ -35,7 +35,7 @@ class BifurcationConfig:
     record_mesh_periods: int = 64
     section_phase: float = 0.0
     stage: int = 1
-    max_period: int = 8
+    max_period: int = 16
     period_tolerance: float = 0.02
     jump_ratio: float = 1.5
 
@@ -70,7 +70,7 @@ def parse_bifurcation(t) -> BifurcationConfig:
         record_mesh_periods=t.number("record_mesh_periods", 64, low=8, high=MAX_MESH_PERIODS, integer=True),
         section_phase=t.number("section_phase", 0.0, low=0.0, high=1.0, high_open=True),
         stage=t.number("stage", 1, low=1, high=2, integer=True),
-        max_period=t.number("max_period", 8, low=1, high=256, integer=True),
+        max_period=t.number("max_period", 16, low=1, high=256, integer=True),
         period_tolerance=t.number("period_tolerance", 0.02, low=0.0, low_open=True, high=0.5),
         jump_ratio=t.number("jump_ratio", 1.5, low=1.0, low_open=True, high=100.0),
     )

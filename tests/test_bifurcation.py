@@ -119,7 +119,7 @@ def test_command_writes_the_tables_figures_and_prints_the_summary(tmp_path, monk
     monkeypatch.chdir(tmp_path)
     cfg = _scaled_toml(tmp_path)
     argv = ["bifurcation", str(cfg), "--from", "2200", "--to", "2600", "--steps", "2", "--settle-periods", "10"]
-    argv += ["--record-periods", "16", "--portraits", "2400", "--out", "out", "--json", "--quiet"]
+    argv += ["--record-periods", "32", "--portraits", "2400", "--out", "out", "--json", "--quiet"]
     assert commands.main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["branches"]["up"]["parameter_values"] == [2200.0, 2600.0]
@@ -213,7 +213,7 @@ def test_a_killed_run_leaves_whole_records_and_resume_finishes_it(tmp_path):
 
     cfg = _scaled_toml(tmp_path)
     args = ["bifurcation", str(cfg), "--from", "2200", "--to", "2700", "--steps", "6", "--direction", "up"]
-    args += ["--settle-periods", "20", "--record-periods", "16"]
+    args += ["--settle-periods", "20", "--record-periods", "32"]
     env = {"PYTHONPATH": str(REPO), "MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "gearbox_mbs", *args, "--out", str(tmp_path / "k")],
@@ -239,7 +239,7 @@ def test_a_killed_run_leaves_whole_records_and_resume_finishes_it(tmp_path):
         "bifurcation.steps": 6,
         "bifurcation.direction": "up",
         "bifurcation.settle_mesh_periods": 20,
-        "bifurcation.record_mesh_periods": 16,
+        "bifurcation.record_mesh_periods": 32,
     }
     bifurcation.run_bifurcation(config=cfg, out=tmp_path / "k", resume=True, progress=False, overrides=over)
     bifurcation.run_bifurcation(config=cfg, out=tmp_path / "whole", progress=False, overrides=over)
