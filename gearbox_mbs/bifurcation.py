@@ -33,7 +33,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import __version__, poincare
-from .config import GearboxConfig, load_config, parse_config, set_dotted
+from .config import GearboxConfig, load_config, parse_config, set_dotted, to_toml
 from .errors import ConfigError, SimulationFailed
 from .output_dirs import BIFURCATION_FILE, clean_leftovers, commit_dir, make_temp_dir, prepare_output_dir, write_marker
 
@@ -111,6 +111,33 @@ def continued_state(previous, plant):
     q = previous["q_end"] + (plant.initial_positions - previous["static_q"])
     v = previous["v_end"] + (plant.speeds_rad_s - previous["speeds"])
     return q, v
+
+
+def mesh_modes(plant):
+    """Per stage ({"stage1": ..., "stage2": ...}) the linear mode (each mesh at its mean loaded
+    stiffness, `ReferenceModel.linear_modes`) holding the largest share of its strain energy in
+    that stage's mesh: `frequency_hz`, `strain_energy_share` (k_mesh (g.phi)^2 / omega^2 of the
+    mass-normalized shape phi) and `input_speed_rpm`, the input speed at which that stage's mesh
+    frequency equals it (the linear primary resonance)."""
+    from .plant import DRIVER, dof
+    from .reference import ReferenceModel
+
+    ref = ReferenceModel(plant)
+    freqs, shapes = ref.linear_modes("mean")
+    out = {}
+    for k, mesh in enumerate(plant.meshes):
+        share = (
+            mesh.stage_mesh.table.mean_stiffness_n_m * (ref.te_gradient(k) @ shapes) ** 2 / (2 * math.pi * freqs) ** 2
+        )
+        i = int(np.argmax(share))
+        ratio = float(plant.speeds_rad_s[DRIVER] / plant.speeds_rad_s[dof(mesh.driver, "t")])
+        w_in = 2 * math.pi * freqs[i] / mesh.stage_mesh.stage.driver.teeth * ratio
+        out[f"stage{k + 1}"] = {
+            "frequency_hz": float(freqs[i]),
+            "strain_energy_share": float(share[i]),
+            "input_speed_rpm": w_in / RPM,
+        }
+    return out
 
 
 def stage_response(plant, t, q, v, bif):
@@ -342,6 +369,7 @@ def run_bifurcation(
                 tmp.unlink()
     from .run_files import write_json
 
+    _write_text(target / "config.toml", to_toml(base.source))  # `gearbox-mbs bifurcation DIR/config.toml` repeats it
     write_json(
         target / MANIFEST_NAME,
         {"program": "gearbox-mbs", "version": __version__, "config": resolved, "branches": branches},
@@ -433,6 +461,12 @@ STEP_COLUMNS = [
 ]
 
 
+def _write_text(path, text):
+    tmp = Path(path).with_name(Path(path).name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
 def _write_csv(path, columns, rows):
     tmp = Path(path).with_name(Path(path).name + ".tmp")
     with open(tmp, "w", newline="") as fh:
@@ -479,6 +513,7 @@ def write_outputs(folder, base: GearboxConfig, branches, metas, portraits=()):
     """bifurcation.csv, bifurcation_steps.csv, summary.json, bifurcation.png and the portraits
     from the records in `folder`; returns the summary."""
     from .bifurcation_plots import plot_bifurcation, plot_portrait
+    from .plant import gearbox_plant
     from .run_files import write_json
 
     folder = Path(folder)
@@ -533,6 +568,7 @@ def write_outputs(folder, base: GearboxConfig, branches, metas, portraits=()):
         "separation_found": any(
             math.isfinite(x) and x > 0 for s in per_branch.values() for x in s["separated_fraction"]
         ),
+        "mesh_modes": mesh_modes(gearbox_plant(step_config(base, branches[next(iter(branches))][0]))),
         "portraits": [],
     }
     plot_bifurcation(folder / "bifurcation.png", parameter, UNITS[parameter], bif.stage, metas, records)

@@ -40,7 +40,7 @@ SWEEP_FILES = frozenset(
 )
 # A bifurcation folder (gearbox_mbs.bifurcation): its tables, figures, manifest and step records.
 BIFURCATION_FILE = re.compile(
-    r"^(bifurcation\.csv|bifurcation_steps\.csv|bifurcation\.png|summary\.json|bifurcation_manifest\.json"
+    r"^(config\.toml|bifurcation\.csv|bifurcation_steps\.csv|bifurcation\.png|summary\.json|bifurcation_manifest\.json"
     r"|step_(up|down)_\d{4}\.npz|portrait_[0-9A-Za-z.+-]+\.png)(\.tmp)?$"
 )
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<what>tmp|old)-(?P<pid>\d+)-[0-9A-Za-z_]+$")

@@ -125,8 +125,12 @@ def test_command_writes_the_tables_figures_and_prints_the_summary(tmp_path, monk
     assert summary["branches"]["up"]["parameter_values"] == [2200.0, 2600.0]
     assert summary["branches"]["down"]["parameter_values"] == [2600.0, 2200.0]
     assert set(summary["branches"]["up"]) >= {"period", "distinct_points", "jumps", "te_rms_m", "separated_fraction"}
+    # The stage-1 mesh mode of SCALED (see above): 2.97 kHz, 91 % of its strain energy in mesh 1.
+    mode = summary["mesh_modes"]["stage1"]
+    assert mode["frequency_hz"] == pytest.approx(2968.0, rel=0.01) and mode["strain_energy_share"] > 0.85
+    assert mode["input_speed_rpm"] == pytest.approx(mode["frequency_hz"] * 60 / 59, rel=1e-9)
     assert _files(tmp_path / "out") == sorted(
-        [".gearbox-mbs-run", "bifurcation.csv", "bifurcation.png", "bifurcation_manifest.json"]
+        [".gearbox-mbs-run", "config.toml", "bifurcation.csv", "bifurcation.png", "bifurcation_manifest.json"]
         + ["bifurcation_steps.csv", "portrait_2400.png", "summary.json"]
         + [f"step_{b}_000{i}.npz" for b in ("up", "down") for i in (0, 1)]
     )
