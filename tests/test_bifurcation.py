@@ -13,23 +13,14 @@ from gearbox_mbs.config import load_config
 from gearbox_mbs.errors import ConfigError, SimulationFailed
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.reference import ReferenceModel
+from studies.bifurcation_jump import SCALED
 
-# A stage-1-dominated gearbox (docs/checks.md, "Bifurcation diagrams"): the preset with a spur
-# first stage (stiffness ripple 56 % of the mean, the strong parametric excitation of a spur
-# pair), a 10 kg, 0.01 kg m^2 stage-1 pinion (its mesh mode, 91 % of whose strain energy is in
-# mesh 1, falls from 9.4 kHz to 2.97 kHz, where 40 mesh periods take 13 ms), light load
+# SCALED, a stage-1-dominated gearbox (docs/checks.md, "Bifurcation diagrams"): the preset with
+# a spur first stage (stiffness ripple 56 % of the mean, the strong parametric excitation of a
+# spur pair), a 10 kg, 0.01 kg m^2 stage-1 pinion (its mesh mode, 91 % of whose strain energy is
+# in mesh 1, falls from 9.4 kHz to 2.97 kHz, where 40 mesh periods take 13 ms), light load
 # (20 N m at the output, 21 % of the preset's), mesh damping ratio 0.02, no friction, no wear,
 # 40 kHz output (13 samples per mesh period at the resonance).
-SCALED = {
-    "stage.0.helix_angle_deg": 0.0,
-    "stage.0.driven.mass_kg": 10.0,
-    "stage.0.driven.inertia_kg_m2": 0.01,
-    "load.torque_nm": 20.0,
-    "stage.0.mesh_damping_ratio": 0.02,
-    "lubricant.friction_model": "none",
-    "wear.model": "none",
-    "solver.sample_rate_hz": 40000.0,
-}
 
 
 def _files(folder):
@@ -73,6 +64,24 @@ SHORT = {
     "bifurcation.settle_mesh_periods": 20,
     "bifurcation.record_mesh_periods": 32,
 }
+
+
+def test_a_torque_sweep_sets_the_load_torque_of_each_step(tmp_path):
+    # A constant load is the configured torque exactly, whatever the vibration.
+    summary = _scaled_run(
+        tmp_path,
+        "t",
+        {
+            **{k: v for k, v in SHORT.items() if not k.endswith("_rpm")},
+            "bifurcation.parameter": "torque",
+            "driver.synchronous_speed_rpm": 2400.0,  # 2.3 kHz mesh: a short step (the preset's 198 Hz is 12x longer)
+        },
+    )
+    assert summary["unit"] == "N m"
+    rows = (tmp_path / "t" / "bifurcation_steps.csv").read_text().splitlines()[1:]
+    torques = [(float(r.split(",")[0]), float(r.split(",")[5])) for r in rows]
+    assert [t for t, _ in torques] == [5.0, 5.0, 17.5, 17.5, 30.0, 30.0]  # 0.25..1.5 x 20 N m, per stage
+    assert all(measured == pytest.approx(value, rel=1e-9) for value, measured in torques)
 
 
 def test_same_settings_same_result_and_resume_continues_from_the_records(tmp_path):
