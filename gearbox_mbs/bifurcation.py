@@ -145,7 +145,7 @@ def stage_response(plant, t, q, v, bif):
     (m) and its rate (m/s) on the record, its Poincare section (times, TE, rate at
     `bif.section_phase` of that stage's mesh period) and the figures of a step (README,
     bifurcation)."""
-    from .simulation import mesh_signals
+    from .simulation import contact_fractions, mesh_signals
 
     out = {}
     for k, (mesh, sig) in enumerate(zip(plant.meshes, mesh_signals(plant, q, v))):
@@ -157,8 +157,6 @@ def stage_response(plant, t, q, v, bif):
         rate_p = CubicSpline(t, sig.te_rate_m_s)(ts)  # the TE's acceleration is not stored
         ptp = float(np.ptp(sig.te_m))
         tol = bif.period_tolerance * ptp
-        force = sig.normal_force_n
-        contact = force > 0
         out[f"stage{k + 1}"] = {
             "te_m": sig.te_m,
             "te_rate_m_s": sig.te_rate_m_s,
@@ -172,10 +170,7 @@ def stage_response(plant, t, q, v, bif):
                 "poincare_points": int(len(ts)),
                 "period": poincare.period(te_p, tol, bif.max_period),
                 "distinct_points": poincare.distinct_points(te_p, tol),
-                "drive_fraction": float(np.mean(contact)),
-                "separated_fraction": float(np.mean(force == 0)),
-                "back_fraction": float(np.mean(force < 0)),
-                "separations": int(np.count_nonzero(contact[:-1] & ~contact[1:])),
+                **contact_fractions(sig.flank),
             },
         }
     return out
