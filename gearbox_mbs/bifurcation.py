@@ -26,6 +26,7 @@ import signal
 import sys
 import threading
 import time
+import zipfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -251,7 +252,7 @@ def read_record(path):
         with np.load(path) as data:
             record = {k: data[k] for k in data.files if k != "meta"}
             record["meta"] = json.loads(str(data["meta"]))
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None
     return record
 

@@ -9,7 +9,9 @@ speed of the largest response against the linear resonance of the stage-1 mesh m
 - `spur`: the full-size `wind_turbine_rig` with a spur first stage (helix 0 deg: stiffness
   ripple 56 % of the mean against 7 % for the helical stage), 20 N m load (21 % of the preset's),
   mesh damping ratio 0.01 on stage 1, the preset's seed wear; input 7600-9400 rpm in 25 rpm
-  steps around the stage-1 mesh mode (9.18 kHz, 9330 rpm), 100 kHz output.
+  steps around the stage-1 mesh mode (9.18 kHz, 9330 rpm), 100 kHz output; jumps flagged at a
+  TE RMS ratio of 1.2 between neighbours. `spur_zoom`: the same over 8100-8300 rpm in 5 rpm
+  steps, 400 mesh periods settled (the jump region of `spur`).
 - `scaled`: the case of tests/test_bifurcation.py (SCALED: spur stage 1 with a 10 kg, 0.01 kg m^2
   pinion, its mesh mode at 2.97 kHz, 3019 rpm; 20 N m, damping ratio 0.02, no friction, no wear)
   over 1400-3600 rpm in 50 rpm steps, with the longer settling of a full run.
@@ -45,6 +47,19 @@ CASES = {
         "bifurcation.steps": 73,
         "bifurcation.settle_mesh_periods": 200,
         "bifurcation.record_mesh_periods": 64,
+        "bifurcation.jump_ratio": 1.2,
+    },
+    "spur_zoom": {
+        "stage.0.helix_angle_deg": 0.0,
+        "load.torque_nm": 20.0,
+        "stage.0.mesh_damping_ratio": 0.01,
+        "solver.sample_rate_hz": 100000.0,
+        "bifurcation.from_rpm": 8100.0,
+        "bifurcation.to_rpm": 8300.0,
+        "bifurcation.steps": 41,
+        "bifurcation.settle_mesh_periods": 400,
+        "bifurcation.record_mesh_periods": 64,
+        "bifurcation.jump_ratio": 1.2,
     },
     "scaled": {
         **SCALED,
@@ -55,7 +70,7 @@ CASES = {
         "bifurcation.record_mesh_periods": 64,
     },
 }
-PORTRAITS = {"spur": (8200.0, 9000.0), "scaled": (1500.0, 2300.0, 2900.0)}
+PORTRAITS = {"spur": (8200.0, 9000.0), "spur_zoom": (8200.0,), "scaled": (1500.0, 2300.0, 2900.0)}
 
 
 def case_report(name, summary):
