@@ -85,7 +85,7 @@ def plot_portrait(path, unit, stage, chosen):
             zorder=3,
             label="Poincare points",
         )
-        ax.axvline(0.0, color="grey", lw=0.8, ls="--")
+        ax.axvline(0.0, color="grey", lw=0.8, ls="--", label="TE = 0 (teeth apart below)")
         ax.set_xlabel(f"stage-{stage} TE (um)")
         ax.set_ylabel("TE rate (mm/s)")
         ax.set_title(f"{branch} sweep at {value:.6g} {unit}")
