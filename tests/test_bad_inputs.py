@@ -285,8 +285,9 @@ def _mesh_only(tmp_path):
         ["simulate", "mesh_only.toml", "--out", "out", "--duration", "0.01"],
         ["validate", "mesh_only.toml", "--duration", "0.01", "--reference-method", "rk4"],
         ["sweep", "mesh_only.toml", "--out", "out", "--duration", "0.01", "--jobs", "1"],
+        ["bifurcation", "mesh_only.toml", "--out", "out", "--steps", "2"],
     ],
-    ids=["simulate", "validate", "sweep"],
+    ids=["simulate", "validate", "sweep", "bifurcation"],
 )
 def test_mesh_only_config_refused_by_the_dynamics_commands(argv, tmp_path, monkeypatch, capsys):
     _mesh_only(tmp_path)
@@ -418,6 +419,7 @@ def test_validate_duration_has_the_bound_of_solver_duration(tmp_path, monkeypatc
         (["sweep", "--severities", "", "--out", "out"], None),
         (["validate", "--tolerance", "nan"], None),
         (["mesh", "x.toml", "--stage", "1"], _overflowing_friction),  # no numpy overflow warnings either
+        (["bifurcation", "--from", "300", "--to", "200", "--out", "out"], None),
     ],
     ids=[
         "binary",
@@ -427,6 +429,7 @@ def test_validate_duration_has_the_bound_of_solver_duration(tmp_path, monkeypatc
         "sweep-severities-empty",
         "validate-tolerance-nan",
         "xu-friction-overflow",
+        "bifurcation-range-reversed",
     ],
 )
 def test_refusal_through_a_subprocess(argv, make, tmp_path):
