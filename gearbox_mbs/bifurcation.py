@@ -47,8 +47,9 @@ MIN_SAMPLES_PER_MESH_PERIOD = 8
 
 
 def display_value(parameter, value_si):
-    """A parameter value in the unit of UNITS (rpm or N m) from SI (rad/s or N m)."""
-    return value_si / RPM if parameter == "speed" else value_si
+    """A parameter value in the unit of UNITS (rpm or N m) from SI (rad/s or N m); to 12 digits,
+    so that the rpm of a range given in rpm read back as given (7650, not 7649.999999999999)."""
+    return float(f"{value_si / RPM:.12g}") if parameter == "speed" else value_si
 
 
 def parameter_range(config: GearboxConfig):
