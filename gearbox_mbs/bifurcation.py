@@ -215,6 +215,7 @@ def run_step(config: GearboxConfig, previous=None):
         input_speed_rpm=float(np.mean(v[:, DRIVER])) / RPM,
         load_torque_nm=float(np.mean(result.signals["load_torque_nm"])),
         output_speed_rpm=float(np.mean(v[:, LOAD])) / RPM,
+        energy_balance_error=result.summary["energy_balance_error"],
         stages={name: s["figures"] for name, s in stages.items()},
         wall_time_s=time.perf_counter() - start,
     )
@@ -443,6 +444,7 @@ STEP_COLUMNS = [
     "status",
     "input_speed_rpm",
     "load_torque_nm",
+    "energy_balance_error",
     "stage",
     "mesh_frequency_hz",
     "te_mean_m",
@@ -498,6 +500,7 @@ def branch_summary(parameter, metas, stage, jump_ratio):
         "te_peak_to_peak_m": [f["te_peak_to_peak_m"] if f else math.nan for f in fig],
         "separated_fraction": [f["separated_fraction"] if f else math.nan for f in fig],
         "input_speed_rpm": [m.get("input_speed_rpm", math.nan) for m in metas],
+        "energy_balance_error": [m.get("energy_balance_error", math.nan) for m in metas],
         "errors": [m["error"] for m in metas if m["error"]],
         "jumps": [
             {"from": a, "to": b, "te_rms_before_m": ya, "te_rms_after_m": yb}
@@ -532,10 +535,11 @@ def write_outputs(folder, base: GearboxConfig, branches, metas, portraits=()):
                         meta["status"],
                         _cell(meta.get("input_speed_rpm")),
                         _cell(meta.get("load_torque_nm")),
+                        _cell(meta.get("energy_balance_error")),
                         stage,
                         _cell(meta["mesh_frequency_hz"][f"stage{stage}"]),
                     ]
-                    + [_cell(f.get(k)) for k in STEP_COLUMNS[8:-1]]
+                    + [_cell(f.get(k)) for k in STEP_COLUMNS[9:-1]]
                     + [meta["error"]]
                 )
                 if record is None:

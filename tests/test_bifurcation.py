@@ -134,6 +134,9 @@ def test_command_writes_the_tables_figures_and_prints_the_summary(tmp_path, monk
     assert summary["branches"]["up"]["parameter_values"] == [2200.0, 2600.0]
     assert summary["branches"]["down"]["parameter_values"] == [2600.0, 2200.0]
     assert set(summary["branches"]["up"]) >= {"period", "distinct_points", "jumps", "te_rms_m", "separated_fraction"}
+    # Each step's energy balance (driver = load + losses + stored change) within the 0.5 % the
+    # issue asks of a run (docs/checks.md, "Bifurcation diagrams"), continued state or not.
+    assert all(0 <= e < 5e-3 for b in summary["branches"].values() for e in b["energy_balance_error"])
     # The stage-1 mesh mode of SCALED (see above): 2.97 kHz, 91 % of its strain energy in mesh 1.
     mode = summary["mesh_modes"]["stage1"]
     assert mode["frequency_hz"] == pytest.approx(2968.0, rel=0.01) and mode["strain_energy_share"] > 0.85
