@@ -27,6 +27,7 @@ from user_forces.mesh_stiffness import tooth_outline
 from user_forces.tooth_compliance import tooth_root_geometry
 from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 
+from .bifurcation_config import BifurcationConfig, parse_bifurcation
 from .errors import ConfigError
 
 DEFAULT_PRESET = "wind_turbine_rig"
@@ -358,6 +359,7 @@ class GearboxConfig:
     solver: SolverConfig | None = None
     operating: OperatingConfig = field(default_factory=OperatingConfig)
     model: ModelConfig = ModelConfig()
+    bifurcation: BifurcationConfig | None = None
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -615,6 +617,7 @@ def parse_config(data: dict) -> GearboxConfig:
         so.finish()
         check_record_length(solver.duration_s, solver.settle_time_s, solver.sample_rate_hz)
         operating = _operating(root.table("operating"), driver, load)
+    bifurcation = parse_bifurcation(root.table("bifurcation")) if has_dynamics else None
     root.finish()
     return GearboxConfig(
         material,
@@ -628,6 +631,7 @@ def parse_config(data: dict) -> GearboxConfig:
         solver,
         operating if has_dynamics else OperatingConfig(),
         model,
+        bifurcation,
         source=copy.deepcopy(data),
     )
 

@@ -12,7 +12,7 @@ import warnings
 
 from ..config import require_dynamics_sections
 from ..errors import ConfigError, SimulationFailed
-from . import campbell, mesh, runup, simulate, sweep, validate
+from . import bifurcation, campbell, mesh, runup, simulate, sweep, validate
 from .arguments import Parser
 
 COMMANDS = {
@@ -22,6 +22,7 @@ COMMANDS = {
     "sweep": sweep,
     "campbell": campbell,
     "runup": runup,
+    "bifurcation": bifurcation,
 }
 
 
