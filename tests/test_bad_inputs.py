@@ -472,6 +472,8 @@ FLAG_CASES = [
     ("runup-sample-rate-low", RUNUP + ["--sample-rate", "10"], "--sample-rate"),
     ("runup-time-step-zero", RUNUP + ["--time-step", "0"], "--time-step"),
     ("runup-severity-above-one", RUNUP + ["--severity", "1.5"], "--severity"),
+    ("runup-model-unknown", RUNUP + ["--model", "beam"], "--model"),
+    ("bifurcation-model-rigid3d", BIF + ["--model", "rigid3d"], "allowed lumped"),
     ("simulate-model-unknown", SIM + ["--model", "beam", "--duration", "0.01"], "--model"),
     ("simulate-model-not-built", SIM + ["--model", "flexible", "--duration", "0.01"], "--model = 'flexible'"),
     ("sweep-model-unknown", SWEEP + ["--model", "rigid"], "--model"),

@@ -11,7 +11,7 @@ from ..bifurcation import run_bifurcation
 from ..bifurcation_config import DIRECTIONS, MAX_MESH_PERIODS, MAX_STEPS, PARAMETERS, SPEED_RPM, TORQUE_NM
 from ..config import SAMPLE_RATE_HZ, check_number, load_config
 from ..errors import ConfigError
-from .arguments import config_args, number, severity
+from .arguments import config_args, model_args, model_override, number, severity
 from .simulate import WEAR_MODELS
 
 FLAG_KEYS = (
@@ -59,6 +59,7 @@ def add_parser(sub):
     )
     p.add_argument("--stage", type=number(1, 2, integer=True), help="stage of the diagram and the jumps, 1 or 2")
     p.add_argument("--portraits", type=number_list, default=[], metavar="X,Y", help="phase portraits at these values")
+    model_args(p)
     p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
     p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
     p.add_argument(
@@ -101,10 +102,17 @@ def bifurcation_overrides(args):
 
 
 def run(args) -> int:
+    overrides = bifurcation_overrides(args) | model_override(args)
+    kind = load_config(args.config, args.preset, overrides).model.kind
+    if kind != "lumped":
+        # A continuation restarts each step from the 18 plant coordinates of the last one; the
+        # 3D kinds' further coordinates (tilts, beam nodes, housing modes) are not carried over.
+        flag = "--model" if args.model else "model.kind"
+        raise ConfigError(f"{flag} = {kind!r}: bifurcation continues the lumped model only; allowed lumped")
     summary = run_bifurcation(
         config=args.config,
         preset=args.preset,
-        overrides=bifurcation_overrides(args),
+        overrides=overrides,
         out=args.out,
         resume=args.resume,
         portraits=args.portraits,

@@ -15,7 +15,7 @@ from ..config import (
 )
 from ..errors import ConfigError
 from ..output_dirs import prepare_output_dir
-from .arguments import config_args, number, severity
+from .arguments import checked_model_kind, config_args, model_args, model_override, number, severity
 from .simulate import WEAR_MODELS
 
 SPEED_RPM = (1.0, 1e5)
@@ -43,6 +43,7 @@ def add_parser(sub):
         type=number(0.0, MAX_DURATION_S, low_open=True),
         help="ramp duration (s), (0, 1e4]; the record is the ramp (default [operating] ramp_time_s, 1 s)",
     )
+    model_args(p)
     p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
     p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
     p.add_argument(
@@ -92,6 +93,7 @@ def runup_overrides(args, base) -> dict:
     ):
         if getattr(args, flag) is not None:
             over[key] = getattr(args, flag)
+    over.update(model_override(args))
     return {k: v for k, v in over.items() if v is not None}
 
 
@@ -118,6 +120,7 @@ def run(args) -> int:
 
     base = load_file_data(args.config) if args.config is not None else load_preset_data(args.preset or DEFAULT_PRESET)
     config = load_config(args.config, args.preset, runup_overrides(args, base))
+    checked_model_kind(config, args)
     check_revolutions(config)
     prepare_output_dir("--out", args.out, "runup")
     result = simulate(config, progress=not args.quiet)  # a divergence: exit 1, nothing written
