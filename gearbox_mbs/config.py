@@ -32,6 +32,9 @@ from .errors import ConfigError
 DEFAULT_PRESET = "wind_turbine_rig"
 GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
 SHAFT_NAMES = ("input", "intermediate", "output")
+# The gears each shaft carries, in the order of its gear_positions_mm.
+SHAFT_GEARS = {"input": ("gear1",), "intermediate": ("gear2", "gear3"), "output": ("gear4",)}
+BEAM_ELEMENTS = 12  # [[shaft]] elements: the preset's intermediate shaft (README, "Flexible shafts")
 # [lubricant] is not among them: it also serves `gearbox-mbs mesh` rating one stage on its own.
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 
@@ -90,6 +93,39 @@ class _Table:
                 self._key(key), value, low=low, high=high, low_open=low_open, high_open=high_open, integer=integer
             )
         )
+
+    def numbers(self, key, default, *, count, low=None, high=None, low_open=False, high_open=False, unit=""):
+        """A list of `count` numbers (count: an int, or a (least, most) pair), each in the
+        range; `default` when the key is absent."""
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        value = self.data[key]
+        least, most = (count, count) if isinstance(count, int) else count
+        how_many = f"{least}" if least == most else f"{least} to {most}"
+        kind = _range_text(low, high, low_open, high_open, False)
+        if most == 1:
+            kind = kind.replace("values", "value", 1)
+        allowed = f"allowed a list of {how_many} {kind}{unit}"
+        if not isinstance(value, list) or not least <= len(value) <= most:
+            raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}")
+        for i, v in enumerate(value):
+            try:
+                check_number(f"{self._key(key)}[{i}]", v, low=low, high=high, low_open=low_open, high_open=high_open)
+            except ConfigError as e:
+                raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}") from e
+        return tuple(float(v) for v in value)
+
+    def names(self, key, default, *, count, options):
+        """A list of `count` strings, each one of `options`; `default` when the key is absent."""
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        value = self.data[key]
+        allowed = f"allowed a list of {count} names, each one of {', '.join(options)}"
+        if not isinstance(value, list) or len(value) != count or any(v not in options for v in value):
+            raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}")
+        return tuple(value)
 
     def optional(self, key, **kw):
         if key not in self.data:
@@ -241,11 +277,25 @@ class LoadConfig:
 
 @dataclass(frozen=True)
 class ShaftConfig:
+    """A [[shaft]]. The torsional spring of the lumped and rigid3d models; for a flexible shaft
+    the beam geometry (docs/model.md, "The flexible variant"), SI units: gear centres and
+    bearing seats along the shaft (s = 0 .. length_m), which [[bearing]] each seat takes its
+    stiffness from, the element count, optional diameter steps (section i runs up to
+    step_positions_m[i]) and the axial position where the rotor of the input or output shaft
+    couples."""
+
     name: str
     torsional_stiffness_nm_rad: float
     torsional_damping_nms_rad: float
     diameter_m: float | None = None
     length_m: float | None = None
+    gear_positions_m: tuple | None = None
+    bearing_positions_m: tuple | None = None
+    seat_bearings: tuple | None = None
+    elements: int = BEAM_ELEMENTS
+    step_positions_m: tuple = ()
+    section_diameters_m: tuple | None = None
+    coupling_position_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -327,6 +377,68 @@ class GearboxConfig:
 
 
 # ----------------------------------------------------------------------------- parsing
+def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
+    """`shaft` with the beam geometry keys of its [[shaft]] table `t` (read for every shaft, so
+    a config can switch [model] kind; used by the flexible variant). Positions lie on the
+    shaft, so they need length_mm."""
+    gears = SHAFT_GEARS[shaft.name]
+    length_mm = None if shaft.length_m is None else shaft.length_m * 1e3
+    on_shaft = {"low": 0.0, "high": length_mm if length_mm is not None else 20000.0, "unit": " mm on the shaft"}
+    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm", "coupling_position_mm")
+    given = next((k for k in keys if k in t.data), None)
+    if given is not None and length_mm is None:
+        raise ConfigError(f"{t.path}.length_mm is missing: {t.path}.{given} needs the shaft's length (> 0)")
+    gear_positions = t.numbers("gear_positions_mm", None, count=len(gears), **on_shaft)
+    seats = t.numbers("bearing_positions_mm", None, count=(2, 4), **on_shaft)
+    n_seats = 2 if seats is None else len(seats)
+    seat_bearings = t.names("seat_bearings", None, count=n_seats, options=gears)
+    steps = t.numbers(
+        "step_positions_mm",
+        (),
+        count=(0, 20),
+        low=0.0,
+        high=on_shaft["high"],
+        low_open=True,
+        high_open=True,
+        unit=" mm, strictly inside the shaft, ascending",
+    )
+    if any(b <= a for a, b in zip(steps, steps[1:])):
+        raise ConfigError(f"{t.path}.step_positions_mm = {list(steps)}: allowed strictly ascending positions")
+    diameters = t.numbers(
+        "section_diameters_mm",
+        None,
+        count=len(steps) + 1,
+        low=0.0,
+        low_open=True,
+        high=2000.0,
+        unit=" mm, one per section (one more than step_positions_mm)",
+    )
+    if steps and diameters is None:
+        raise ConfigError(
+            f"{t.path}.section_diameters_mm is missing: step_positions_mm gives {len(steps)} steps, "
+            f"allowed a list of {len(steps) + 1} diameters in (0, 2000] mm"
+        )
+    coupling = None
+    if shaft.name != "intermediate":
+        coupling = t.optional("coupling_position_mm", low=0.0, high=on_shaft["high"])
+    elements = t.number("elements", BEAM_ELEMENTS, low=1, high=1000, integer=True)
+    t.finish()
+    return replace(
+        shaft,
+        gear_positions_m=_mm_all(gear_positions),
+        bearing_positions_m=_mm_all(seats),
+        seat_bearings=seat_bearings,
+        elements=elements,
+        step_positions_m=_mm_all(steps),
+        section_diameters_m=_mm_all(diameters),
+        coupling_position_m=_mm(coupling),
+    )
+
+
+def _mm_all(values):
+    return None if values is None else tuple(v * 1e-3 for v in values)
+
+
 def _gear(t: _Table):
     g = GearConfig(
         teeth=t.number("teeth", low=5, high=1000, integer=True),
@@ -473,8 +585,8 @@ def parse_config(data: dict) -> GearboxConfig:
             ),
         )
         lt.finish()
-        shafts = []
-        for t in root.array_of_tables("shaft"):
+        shafts, shaft_tables = [], root.array_of_tables("shaft")
+        for t in shaft_tables:
             shaft = ShaftConfig(
                 name=t.choice("name", None, SHAFT_NAMES),
                 torsional_stiffness_nm_rad=t.number(
@@ -493,8 +605,8 @@ def parse_config(data: dict) -> GearboxConfig:
                     f"and length_mm (> 0); give neither for a massless shaft"
                 )
             shafts.append(shaft)
-            t.finish()
         _require_each("shaft", "name", [s.name for s in shafts], SHAFT_NAMES)
+        shafts = [_beam_keys(t, shaft) for t, shaft in zip(shaft_tables, shafts)]
         bearings = []
         for t in root.array_of_tables("bearing"):
             bearings.append(

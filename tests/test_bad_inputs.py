@@ -97,6 +97,23 @@ def _duplicate_shaft_name(data):
     data["shaft"][1]["name"] = "input"
 
 
+def _beam_steps(steps, diameters):
+    """Diameter steps on the intermediate shaft (diameters None: none given)."""
+
+    def edit(data):
+        data["shaft"][1]["step_positions_mm"] = steps
+        if diameters is not None:
+            data["shaft"][1]["section_diameters_mm"] = diameters
+
+    return edit
+
+
+def _massless_beam(data):
+    shaft = data["shaft"][0]
+    del shaft["diameter_mm"], shaft["length_mm"]
+    shaft["gear_positions_mm"] = [100.0]
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -130,6 +147,20 @@ CONFIG_CASES = [
     ("bearing-damping-huge", _set(("bearing", 3, "axial_damping_ns_m"), 1e12), "bearing[3].axial_damping_ns_m"),
     ("shaft-stiffness-zero", _set(("shaft", 0, "torsional_stiffness_nm_rad"), 0.0), "shaft[0].torsional_stiffness"),
     ("shaft-damping-inf", _set(("shaft", 1, "torsional_damping_nms_rad"), INF), "shaft[1].torsional_damping"),
+    ("gear-positions-off-shaft", _set(("shaft", 1, "gear_positions_mm"), [85.0, 300.0]), "shaft[1].gear_positions_mm"),
+    ("gear-positions-count", _set(("shaft", 1, "gear_positions_mm"), [85.0]), "list of 2 values in [0, 250]"),
+    ("gear-positions-not-list", _set(("shaft", 1, "gear_positions_mm"), 85.0), "shaft[1].gear_positions_mm"),
+    ("bearing-positions-one", _set(("shaft", 1, "bearing_positions_mm"), [0.0]), "shaft[1].bearing_positions_mm"),
+    ("bearing-positions-nan", _set(("shaft", 1, "bearing_positions_mm"), [0.0, NAN]), "2 to 4 values"),
+    ("seat-bearings-other-shaft", _set(("shaft", 1, "seat_bearings"), ["gear2", "gear4"]), "shaft[1].seat_bearings"),
+    ("beam-elements-zero", _set(("shaft", 1, "elements"), 0), "shaft[1].elements"),
+    ("beam-elements-fraction", _set(("shaft", 1, "elements"), 12.5), "whole"),
+    ("diameter-steps-descending", _beam_steps([120.0, 60.0], [25.0, 30.0, 35.0]), "strictly ascending"),
+    ("diameter-steps-without-diameters", _beam_steps([120.0], None), "shaft[1].section_diameters_mm is missing"),
+    ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
+    ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
+    ("coupling-off-shaft", _set(("shaft", 0, "coupling_position_mm"), -1.0), "shaft[0].coupling_position_mm"),
+    ("beam-positions-massless-shaft", _massless_beam, "shaft[0].length_mm is missing"),
     ("driver-rotor-inertia-tiny", _set(("driver", "rotor_inertia_kg_m2"), 1e-30), "driver.rotor_inertia_kg_m2"),
     ("load-rotor-inertia-huge", _set(("load", "rotor_inertia_kg_m2"), 1e20), "load.rotor_inertia_kg_m2"),
     ("load-torque-huge", _set(("load", "torque_nm"), 1e12), "load.torque_nm"),
