@@ -34,7 +34,7 @@ GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
 SHAFT_NAMES = ("input", "intermediate", "output")
 # The gears each shaft carries, in the order of its gear_positions_mm.
 SHAFT_GEARS = {"input": ("gear1",), "intermediate": ("gear2", "gear3"), "output": ("gear4",)}
-BEAM_ELEMENTS = 12  # [[shaft]] elements: the preset's intermediate shaft (README, "Flexible shafts")
+BEAM_ELEMENTS = 16  # [[shaft]] elements: the preset's intermediate shaft (README, "Flexible shafts")
 # [lubricant] is not among them: it also serves `gearbox-mbs mesh` rating one stage on its own.
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 
