@@ -39,6 +39,9 @@ BEAM_ELEMENTS = 16  # [[shaft]] elements: the preset's intermediate shaft (READM
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 # [model] kind: the multibody variant the dynamics commands build (docs/model.md, "Model kinds").
 MODEL_KINDS = ("lumped", "rigid3d", "flexible")
+# The shafts the flexible variant can make beams: those whose both ends carry gears (a rotor
+# coupled to a beam end is not built yet).
+FLEXIBLE_SHAFTS = ("intermediate",)
 
 # Bounds of physical magnitudes: wide enough for any real gearbox from a lab rig (gears of a few
 # grams, shafts with flexible couplings) to a multi-MW wind turbine (ring gears of tons, MN m
@@ -128,8 +131,10 @@ class _Table:
         if key not in self.data:
             return default
         value = self.data[key]
-        allowed = f"allowed a list of {count} names, each one of {', '.join(options)}"
-        if not isinstance(value, list) or len(value) != count or any(v not in options for v in value):
+        least, most = (count, count) if isinstance(count, int) else count
+        how_many = f"{least}" if least == most else f"{least} to {most}"
+        allowed = f"allowed a list of {how_many} names, each one of {', '.join(options)}"
+        if not isinstance(value, list) or not least <= len(value) <= most or any(v not in options for v in value):
             raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}")
         return tuple(value)
 
@@ -287,8 +292,7 @@ class ShaftConfig:
     the beam geometry (docs/model.md, "The flexible variant"), SI units: gear centres and
     bearing seats along the shaft (s = 0 .. length_m), which [[bearing]] each seat takes its
     stiffness from, the element count, optional diameter steps (section i runs up to
-    step_positions_m[i]) and the axial position where the rotor of the input or output shaft
-    couples."""
+    step_positions_m[i])."""
 
     name: str
     torsional_stiffness_nm_rad: float
@@ -301,7 +305,6 @@ class ShaftConfig:
     elements: int = BEAM_ELEMENTS
     step_positions_m: tuple = ()
     section_diameters_m: tuple | None = None
-    coupling_position_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -317,9 +320,11 @@ class BearingConfig:
 
 @dataclass(frozen=True)
 class ModelConfig:
-    """[model]: which multibody variant the dynamics commands build (MODEL_KINDS)."""
+    """[model]: which multibody variant the dynamics commands build (MODEL_KINDS) and, for the
+    flexible one, which shafts are beams (FLEXIBLE_SHAFTS)."""
 
     kind: str = "lumped"
+    flexible_shafts: tuple = ("intermediate",)
 
 
 @dataclass(frozen=True)
@@ -400,7 +405,7 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
     gears = SHAFT_GEARS[shaft.name]
     length_mm = None if shaft.length_m is None else shaft.length_m * 1e3
     on_shaft = {"low": 0.0, "high": length_mm if length_mm is not None else 20000.0, "unit": " mm on the shaft"}
-    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm", "coupling_position_mm")
+    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm")
     given = next((k for k in keys if k in t.data), None)
     if given is not None and length_mm is None:
         raise ConfigError(f"{t.path}.length_mm is missing: {t.path}.{given} needs the shaft's length (> 0)")
@@ -434,9 +439,6 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
             f"{t.path}.section_diameters_mm is missing: step_positions_mm gives {len(steps)} steps, "
             f"allowed a list of {len(steps) + 1} diameters in (0, 2000] mm"
         )
-    coupling = None
-    if shaft.name != "intermediate":
-        coupling = t.optional("coupling_position_mm", low=0.0, high=on_shaft["high"])
     elements = t.number("elements", BEAM_ELEMENTS, low=1, high=1000, integer=True)
     t.finish()
     return replace(
@@ -447,7 +449,6 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
         elements=elements,
         step_positions_m=_mm_all(steps),
         section_diameters_m=_mm_all(diameters),
-        coupling_position_m=_mm(coupling),
     )
 
 
@@ -568,7 +569,10 @@ def parse_config(data: dict) -> GearboxConfig:
     )
     lu.finish()
     mo = root.table("model")
-    model = ModelConfig(kind=mo.choice("kind", "lumped", MODEL_KINDS))
+    model = ModelConfig(
+        kind=mo.choice("kind", "lumped", MODEL_KINDS),
+        flexible_shafts=mo.names("flexible_shafts", FLEXIBLE_SHAFTS, count=(1, 1), options=FLEXIBLE_SHAFTS),
+    )
     mo.finish()
     has_dynamics = any(key in data for key in DYNAMICS_SECTIONS)
     driver = load = wear = solver = None

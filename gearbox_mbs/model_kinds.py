@@ -57,7 +57,9 @@ class ModelKind:
     `end_of_step_accelerations`: whether the solver must store accelerations (outputs reads
     them); `accuracy_all_modes`: the step's accuracy bound applies to every mode (True) or to
     the modes the stored states resolve, below their Nyquist frequency (False: a stiff mode
-    above it only has to be stable, docs/model.md, "The rigid3d variant")."""
+    above it only has to be stable, docs/model.md, "The rigid3d variant"); `sparse_mass_matrix`:
+    the explicit solver factorizes the mass matrix with Exudyn's sparse solver (a beam's banded
+    mass matrix, configuration-dependent and so factorized at every stage: docs/exudyn_notes.md)."""
 
     name: str
     build: Callable
@@ -65,6 +67,7 @@ class ModelKind:
     outputs: Callable
     end_of_step_accelerations: bool = False
     accuracy_all_modes: bool = True
+    sparse_mass_matrix: bool = False
 
 
 def _lumped_build(plant, output_period_s):
@@ -118,6 +121,24 @@ def _rigid3d_outputs(model):
     )
 
 
+def _flexible_build(plant, output_period_s):
+    from .gearbox_flexible import build_flexible_gearbox
+
+    return build_flexible_gearbox(plant, output_period_s)
+
+
+def _flexible_linearized(plant):
+    from .gearbox_flexible import linearized_system_matrix
+
+    return linearized_system_matrix(plant)
+
+
+def _flexible_outputs(model):
+    from .gearbox_flexible import flexible_outputs
+
+    return flexible_outputs(model)
+
+
 KINDS = {
     "lumped": ModelKind("lumped", _lumped_build, _lumped_linearized, _lumped_outputs),
     "rigid3d": ModelKind(
@@ -127,6 +148,17 @@ KINDS = {
         _rigid3d_outputs,
         end_of_step_accelerations=True,
         accuracy_all_modes=False,
+    ),
+    # The beam's element modes (60-700 kHz) set the RK4 stability limit; the accuracy bound
+    # applies to the modes the stored states resolve (docs/model.md, "The flexible variant").
+    "flexible": ModelKind(
+        "flexible",
+        _flexible_build,
+        _flexible_linearized,
+        _flexible_outputs,
+        end_of_step_accelerations=True,
+        accuracy_all_modes=False,
+        sparse_mass_matrix=True,
     ),
 }
 

@@ -226,6 +226,8 @@ def simulate(
     # Four mesh evaluations per step instead of five: the output accelerations are computed
     # afterwards from the stored states (output_accelerations), not once every step.
     ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
+    if kind.sparse_mass_matrix:
+        ss.linearSolverType = exu.LinearSolverType.EigenSparse
     ss.solution.file.write = False
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)

@@ -160,7 +160,6 @@ CONFIG_CASES = [
     ("diameter-steps-without-diameters", _beam_steps([120.0], None), "shaft[1].section_diameters_mm is missing"),
     ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
     ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
-    ("coupling-off-shaft", _set(("shaft", 0, "coupling_position_mm"), -1.0), "shaft[0].coupling_position_mm"),
     ("beam-positions-massless-shaft", _massless_beam, "shaft[0].length_mm is missing"),
     ("driver-rotor-inertia-tiny", _set(("driver", "rotor_inertia_kg_m2"), 1e-30), "driver.rotor_inertia_kg_m2"),
     ("load-rotor-inertia-huge", _set(("load", "rotor_inertia_kg_m2"), 1e20), "load.rotor_inertia_kg_m2"),

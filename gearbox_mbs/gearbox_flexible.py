@@ -1,0 +1,332 @@
+"""The two-stage gearbox with flexible shafts (`[model] kind = "flexible"`, docs/model.md, "The
+flexible variant").
+
+The rigid3d gearbox (gearbox_rigid3d.Rigid3dBuilder) with the shafts named in `[model]
+flexible_shafts` (default the intermediate one) as beams (beam_shaft): each gear of such a
+shaft is a rigid body on the beam node at its position, sharing that node; its bearings are
+spring-dampers at the bearing seats (the `[[bearing]]` entries the shaft's `seat_bearings`
+name); the shaft's torsional spring is the beam itself; its `torsional_damping_nms_rad` stays
+a discrete torsional damper between the spins of its two gears, as in the lumped model. The
+meshes, rotors, drive and the rigid shafts are rigid3d's, unchanged.
+
+The plant handed to the builder (`flexible_plant`) is the lumped plant with the gears of the
+beam shafts bare (their shaft is in the beam), without bearings at their centres and without
+tilt springs, and the beam shafts' torsional stiffness zero: so every lumped and rigid3d
+bookkeeping of bearings, shafts and kinetic energy stays right, and the beam's own energies
+(Exudyn's, per element) and the seats' come in through `beam_energy_terms`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from exudyn.itemInterface import ObjectRigidBody, SensorBody, SensorNode
+
+from .beam_shaft import ShaftGeometry, add_beam_shaft, shaft_layout, torsional_stiffness_nm_rad
+from .config import GEAR_NAMES, SHAFT_GEARS, GearboxConfig, ShaftConfig
+from .errors import ConfigError
+from .exudyn_import import exu
+from .gearbox_rigid3d import PLANT_AXIS_COORDINATE, Rigid3dBuilder, Rigid3dGearbox, gear_inertia
+from .plant import GearboxPlant, diametral_inertia, dof, shaft_shares
+
+SEAT_AXES = (("z", 0), ("x", 1), ("y", 2))  # plant axis and the Exudyn node coordinate it is
+
+
+def shaft_geometry(shaft: ShaftConfig) -> ShaftGeometry:
+    """The beam geometry (SI) of a `[[shaft]]` made flexible; ConfigError naming the missing or
+    inconsistent key."""
+    path = f"shaft {shaft.name!r}"
+    if shaft.length_m is None:
+        raise ConfigError(f"{path}: a flexible shaft needs diameter_mm and length_mm (> 0), and gear_positions_mm")
+    if shaft.gear_positions_m is None:
+        raise ConfigError(
+            f"{path}.gear_positions_mm is missing: a flexible shaft needs a list of "
+            f"{len(SHAFT_GEARS[shaft.name])} positions in [0, {shaft.length_m * 1e3:g}] mm "
+            f"({', '.join(SHAFT_GEARS[shaft.name])})"
+        )
+    if len(set(shaft.gear_positions_m)) != len(shaft.gear_positions_m):
+        raise ConfigError(f"{path}.gear_positions_mm: allowed different positions, one gear per node")
+    seats = shaft.bearing_positions_m if shaft.bearing_positions_m is not None else (0.0, shaft.length_m)
+    geometry = ShaftGeometry(
+        length_m=shaft.length_m,
+        section_diameters_m=shaft.section_diameters_m or (shaft.diameter_m,),
+        gear_positions_m=shaft.gear_positions_m,
+        bearing_positions_m=seats,
+        elements=shaft.elements,
+        step_positions_m=shaft.step_positions_m,
+    )
+    segments = (
+        len(np.unique(np.concatenate([[0.0, shaft.length_m], seats, shaft.gear_positions_m, shaft.step_positions_m])))
+        - 1
+    )
+    if shaft.elements < segments:
+        raise ConfigError(
+            f"{path}.elements = {shaft.elements}: allowed at least {segments}, one per segment between "
+            "the gears, bearing seats and diameter steps"
+        )
+    return geometry
+
+
+def seat_bearing_names(shaft: ShaftConfig, n_seats: int) -> tuple:
+    """The gear whose `[[bearing]]` each seat takes (the config's `seat_bearings`, else the
+    shaft's gears in turn)."""
+    if shaft.seat_bearings is not None:
+        return shaft.seat_bearings
+    gears = SHAFT_GEARS[shaft.name]
+    return tuple(gears[i % len(gears)] for i in range(n_seats))
+
+
+@dataclass(frozen=True)
+class Seat:
+    """A bearing seat on a beam: the beam node index `node` (0-based along the shaft) and its
+    spring-dampers, N/m and N s/m, radial (x, y) and axial (z)."""
+
+    node: int
+    radial_stiffness_n_m: float
+    axial_stiffness_n_m: float
+    radial_damping_ns_m: float
+    axial_damping_ns_m: float
+
+
+def seats_of(plant: GearboxPlant, shaft: ShaftConfig, seat_nodes) -> list:
+    """One Seat per bearing seat of `shaft` at the beam node indices `seat_nodes`: each takes
+    the named gear's bearing of the lumped `plant`, shared equally among the seats naming it."""
+    names = seat_bearing_names(shaft, len(seat_nodes))
+    out = []
+    for node, name in zip(seat_nodes, names):
+        g = plant.gears[GEAR_NAMES.index(name)]
+        share = 1.0 / names.count(name)
+        out.append(
+            Seat(
+                int(node),
+                share * g.radial_stiffness_n_m,
+                share * g.axial_stiffness_n_m,
+                share * g.radial_damping_ns_m,
+                share * g.axial_damping_ns_m,
+            )
+        )
+    return out
+
+
+def flexible_shafts(config: GearboxConfig) -> tuple:
+    """The names of the shafts the flexible variant makes beams (`[model] flexible_shafts`)."""
+    return tuple(config.model.flexible_shafts)
+
+
+def flexible_plant(plant: GearboxPlant) -> GearboxPlant:
+    """`plant` as the flexible builder needs it: the gears of the beam shafts bare (mass and
+    inertias of the gear alone: the beam carries the shaft), without bearings or tilt springs
+    at their centres (theirs are at the seats), the beam shafts' torsional stiffness zero (the
+    beam is the spring; the damping stays). Meshes, rotors and the static state unchanged."""
+    config = plant.config
+    names = flexible_shafts(config)
+    shares = shaft_shares(config)
+    gears = list(plant.gears)
+    for name in names:
+        for gname in SHAFT_GEARS[name]:
+            i = GEAR_NAMES.index(gname)
+            g = gears[i]
+            share_m, share_j = shares[gname]
+            m, j = g.mass_kg - share_m, g.inertia_kg_m2 - share_j
+            face = plant.meshes[0 if i < 2 else 1].stage_mesh.stage.face_width_m
+            gears[i] = dataclasses.replace(
+                g,
+                mass_kg=m,
+                inertia_kg_m2=j,
+                diametral_inertia_kg_m2=diametral_inertia(m, j, face),
+                radial_stiffness_n_m=0.0,
+                axial_stiffness_n_m=0.0,
+                radial_damping_ns_m=0.0,
+                axial_damping_ns_m=0.0,
+                tilt_stiffness_nm_rad=0.0,
+                tilt_damping_nms_rad=0.0,
+            )
+    shafts = [dataclasses.replace(s, stiffness_nm_rad=0.0) if s.name in names else s for s in plant.shafts]
+    return dataclasses.replace(plant, gears=gears, shafts=shafts)
+
+
+@dataclass
+class BeamRecord:
+    """One beam shaft in a built model: its name, node positions x_m (n,) m, Exudyn nodes and
+    elements, the seats (Seat), and the sensor numbers of its element energies and seat states."""
+
+    name: str
+    x_m: np.ndarray
+    nodes: list
+    elements: list
+    seats: list
+    energy_sensors: list
+    seat_sensors: list
+    torsional_stiffness_nm_rad: float
+
+
+@dataclass
+class FlexibleGearbox(Rigid3dGearbox):
+    """The built flexible system: a Rigid3dGearbox plus its beams (BeamRecord per beam shaft)
+    and the lumped plant it was made from (`lumped_plant`, for the seats' bearings)."""
+
+    beams: list = dataclasses.field(default_factory=list)
+    kind: str = "flexible"
+
+
+def _initial_node_states(plant, gear_indices, gear_x, x, spin_sign):
+    """(q0, v0) (n, 6) for beam nodes at positions x (m): translations and spin linearly
+    interpolated between the gears' static values (flat beyond them: a uniform shaft twists
+    linearly between the gears that load it), every node at the shaft speed, no tilt."""
+    q0p, v0p = plant.initial_positions, plant.speeds_rad_s
+    order = np.argsort(gear_x)
+    xs = np.asarray(gear_x, dtype=float)[order]
+    q0, v0 = np.zeros((len(x), 6)), np.zeros((len(x), 6))
+    for axis, k in PLANT_AXIS_COORDINATE.items():
+        values = np.array([q0p[dof(gear_indices[o], axis)] for o in order])
+        speeds = np.array([v0p[dof(gear_indices[o], axis)] for o in order])
+        scale = spin_sign if axis == "t" else 1.0
+        q0[:, k] = scale * np.interp(x, xs, values)
+        v0[:, k] = scale * np.interp(x, xs, speeds)
+    return q0, v0
+
+
+def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> FlexibleGearbox:
+    """The gearbox of the lumped `plant` with the `[model] flexible_shafts` as beams, state
+    sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out."""
+    config = plant.config
+    names = flexible_shafts(config)
+    fplant = flexible_plant(plant)
+    b = Rigid3dBuilder(fplant)
+    on_beams = {GEAR_NAMES.index(g) for name in names for g in SHAFT_GEARS[name]}
+    rigid = [i for i in range(len(fplant.gears)) if i not in on_beams]
+    b.add_gears(gears=rigid)
+    b.add_rotors()
+    b.add_shafts(shafts=[s.name for s in fplant.shafts if s.name not in names])
+    b.add_bearings(gears=rigid)
+    mat = config.material
+    beams = []
+    for name in names:
+        if name != "intermediate":
+            raise ConfigError(
+                f"model.flexible_shafts = {list(names)}: allowed 'intermediate' (a rotor coupled to a "
+                "beam end is not built yet)"
+            )
+        shaft = config.shaft(name)
+        geometry = shaft_geometry(shaft)
+        gear_indices = [GEAR_NAMES.index(g) for g in SHAFT_GEARS[name]]
+        sign = b.gear_frames[gear_indices[0]].spin_sign
+        x, gear_nodes, seat_nodes, diameters = shaft_layout(geometry)
+        q0, v0 = _initial_node_states(fplant, gear_indices, geometry.gear_positions_m, x, sign)
+        beam = add_beam_shaft(
+            b.mbs,
+            geometry,
+            mat.youngs_modulus_pa,
+            mat.poisson_ratio,
+            mat.density_kg_m3,
+            name=f"{name}_shaft",
+            initial_coordinates=q0,
+            initial_velocities=v0,
+        )
+        for i, node in zip(gear_indices, beam.gear_nodes):
+            gear = fplant.gears[i]
+            b.mbs.AddObject(
+                ObjectRigidBody(
+                    name=f"{gear.name}_body", nodeNumber=node, mass=gear.mass_kg, inertia=gear_inertia(gear)
+                )
+            )
+            b.gear_nodes[i] = node
+        seats = seats_of(plant, shaft, seat_nodes)
+        for k, (seat, node) in enumerate(zip(seats, beam.seat_nodes)):
+            for axis, coordinate in SEAT_AXES:
+                stiff = seat.axial_stiffness_n_m if axis == "z" else seat.radial_stiffness_n_m
+                damp = seat.axial_damping_ns_m if axis == "z" else seat.radial_damping_ns_m
+                b._spring(f"{name}_seat{k}_{axis}", b.ground_marker, b._marker(node, coordinate), stiff, damp)
+        energy_sensors, seat_sensors = [], []
+        if output_period_s is not None:
+            for element in beam.elements:
+                energy_sensors.append(
+                    tuple(
+                        b.mbs.AddSensor(SensorBody(bodyNumber=element, storeInternal=True, outputVariableType=kind))
+                        for kind in (exu.OutputVariableType.KineticEnergy, exu.OutputVariableType.PotentialEnergy)
+                    )
+                )
+            for node in beam.seat_nodes:
+                seat_sensors.append(
+                    tuple(
+                        b.mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=kind))
+                        for kind in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t)
+                    )
+                )
+        g = mat.youngs_modulus_pa / (2.0 * (1.0 + mat.poisson_ratio))
+        k_t = torsional_stiffness_nm_rad(x, diameters, g, *sorted(geometry.gear_positions_m))
+        beams.append(BeamRecord(name, x, beam.nodes, beam.elements, seats, energy_sensors, seat_sensors, k_t))
+    if meshes and fplant.meshes:
+        b.add_meshes()
+    b.add_drive()
+    model = b.finish(output_period_s)
+    fields = {f.name: getattr(model, f.name) for f in dataclasses.fields(Rigid3dGearbox) if f.name != "kind"}
+    return FlexibleGearbox(**fields, beams=beams)
+
+
+def beam_energy_terms(model: FlexibleGearbox, t):
+    """(kinetic J (n,), stored J (n,), dissipated power W (n,)) of the beams on the sensor grid
+    `t` (n,) s: the elements' kinetic and strain energy (Exudyn's, per element) and the seats'
+    spring energy 1/2 k u^2 and damper power c u_t^2."""
+    mbs = model.mbs
+    kinetic, stored, loss = np.zeros(len(t)), np.zeros(len(t)), np.zeros(len(t))
+    for beam in model.beams:
+        for s_kin, s_pot in beam.energy_sensors:
+            kinetic += mbs.GetSensorStoredData(s_kin)[:, 1]
+            stored += mbs.GetSensorStoredData(s_pot)[:, 1]
+        for seat, (s_q, s_v) in zip(beam.seats, beam.seat_sensors):
+            q, v = mbs.GetSensorStoredData(s_q)[:, 1:4], mbs.GetSensorStoredData(s_v)[:, 1:4]
+            k = np.array([seat.axial_stiffness_n_m, seat.radial_stiffness_n_m, seat.radial_stiffness_n_m])
+            c = np.array([seat.axial_damping_ns_m, seat.radial_damping_ns_m, seat.radial_damping_ns_m])
+            stored += 0.5 * (q * q) @ k
+            loss += (v * v) @ c
+    return kinetic, stored, loss
+
+
+def linearized_matrices(plant: GearboxPlant):
+    """(M, K, C) (n x n, SI) of the flexible gearbox linearized at its initial state, each mesh
+    at its table's largest stiffness: as gearbox_rigid3d.linearized_matrices, on this build."""
+    from exudyn.solver import ComputeLinearizedSystem
+
+    from .gearbox_rigid3d import te_gradients
+
+    support = build_flexible_gearbox(plant, None, meshes=False)
+    m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
+    for mesh, g in zip(plant.meshes, te_gradients(support)):
+        k = k + mesh.stage_mesh.table.loaded_stiffness_n_m.max() * np.outer(g, g)
+        c = c + mesh.force.damping_ns_m * np.outer(g, g)
+    return m, k, c
+
+
+def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
+    """First-order matrix [[0, I], [-M^-1 K, -M^-1 C]] (2n, 2n) of `linearized_matrices`."""
+    m, k, c = linearized_matrices(plant)
+    n = len(m)
+    inv = np.linalg.inv(m)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-inv @ k, -inv @ c]])
+
+
+def flexible_outputs(model: FlexibleGearbox):
+    """The run's ModelOutputs: rigid3d's (gear nodes, rotors, tilt springs) plus the beams'
+    kinetic and strain energy and the seats' spring energy and damper power."""
+    from .gearbox_rigid3d import kinetic_energy_j, mesh_point_states, tilt_energy_terms
+    from .model_kinds import ModelOutputs
+
+    states = model.stored_states()
+    mesh_q, mesh_v = mesh_point_states(model, states)
+    tilt_stored, tilt_loss = tilt_energy_terms(model, states)
+    beam_kinetic, beam_stored, seat_loss = beam_energy_terms(model, states.t)
+    return ModelOutputs(
+        states.t,
+        states.q,
+        states.v,
+        mesh_q,
+        mesh_v,
+        states.a,
+        kinetic_energy_j(model, states) + beam_kinetic,
+        tilt_stored + beam_stored,
+        tilt_loss + seat_loss,
+        {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
+    )
