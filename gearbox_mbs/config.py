@@ -452,6 +452,32 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
     )
 
 
+def _check_beam_shaft(path: str, shaft: ShaftConfig):
+    """ConfigError unless the [[shaft]] at `path` describes a beam: diameter, length, one
+    position per gear (all different), and at least one element per segment between its gears,
+    bearing seats and diameter steps."""
+    gears = SHAFT_GEARS[shaft.name]
+    if shaft.length_m is None:
+        raise ConfigError(
+            f"{path}.diameter_mm and length_mm are missing: a flexible shaft ([model] kind = 'flexible') "
+            "needs both (> 0)"
+        )
+    if shaft.gear_positions_m is None:
+        raise ConfigError(
+            f"{path}.gear_positions_mm is missing: a flexible shaft needs a list of {len(gears)} positions "
+            f"in [0, {shaft.length_m * 1e3:g}] mm ({', '.join(gears)})"
+        )
+    if len(set(shaft.gear_positions_m)) != len(gears):
+        raise ConfigError(f"{path}.gear_positions_mm: allowed different positions, one gear per beam node")
+    seats = shaft.bearing_positions_m or (0.0, shaft.length_m)
+    points = {0.0, shaft.length_m, *seats, *shaft.gear_positions_m, *shaft.step_positions_m}
+    if shaft.elements < len(points) - 1:
+        raise ConfigError(
+            f"{path}.elements = {shaft.elements}: allowed at least {len(points) - 1}, one per segment between "
+            "the shaft's ends, gears, bearing seats and diameter steps"
+        )
+
+
 def _mm_all(values):
     return None if values is None else tuple(v * 1e-3 for v in values)
 
@@ -630,6 +656,10 @@ def parse_config(data: dict) -> GearboxConfig:
             shafts.append(shaft)
         _require_each("shaft", "name", [s.name for s in shafts], SHAFT_NAMES)
         shafts = [_beam_keys(t, shaft) for t, shaft in zip(shaft_tables, shafts)]
+        if model.kind == "flexible":
+            for t, shaft in zip(shaft_tables, shafts):
+                if shaft.name in model.flexible_shafts:
+                    _check_beam_shaft(t.path, shaft)
         bearings = []
         for t in root.array_of_tables("bearing"):
             bearings.append(

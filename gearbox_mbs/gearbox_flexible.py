@@ -26,7 +26,6 @@ from exudyn.itemInterface import ObjectRigidBody, SensorBody, SensorNode
 
 from .beam_shaft import ShaftGeometry, add_beam_shaft, shaft_layout, torsional_stiffness_nm_rad
 from .config import GEAR_NAMES, SHAFT_GEARS, GearboxConfig, ShaftConfig
-from .errors import ConfigError
 from .exudyn_import import exu
 from .gearbox_rigid3d import PLANT_AXIS_COORDINATE, Rigid3dBuilder, Rigid3dGearbox, gear_inertia
 from .plant import GearboxPlant, diametral_inertia, dof, shaft_shares
@@ -35,38 +34,16 @@ SEAT_AXES = (("z", 0), ("x", 1), ("y", 2))  # plant axis and the Exudyn node coo
 
 
 def shaft_geometry(shaft: ShaftConfig) -> ShaftGeometry:
-    """The beam geometry (SI) of a `[[shaft]]` made flexible; ConfigError naming the missing or
-    inconsistent key."""
-    path = f"shaft {shaft.name!r}"
-    if shaft.length_m is None:
-        raise ConfigError(f"{path}: a flexible shaft needs diameter_mm and length_mm (> 0), and gear_positions_mm")
-    if shaft.gear_positions_m is None:
-        raise ConfigError(
-            f"{path}.gear_positions_mm is missing: a flexible shaft needs a list of "
-            f"{len(SHAFT_GEARS[shaft.name])} positions in [0, {shaft.length_m * 1e3:g}] mm "
-            f"({', '.join(SHAFT_GEARS[shaft.name])})"
-        )
-    if len(set(shaft.gear_positions_m)) != len(shaft.gear_positions_m):
-        raise ConfigError(f"{path}.gear_positions_mm: allowed different positions, one gear per node")
-    seats = shaft.bearing_positions_m if shaft.bearing_positions_m is not None else (0.0, shaft.length_m)
-    geometry = ShaftGeometry(
+    """The beam geometry (SI) of a `[[shaft]]` made flexible (config checked it: diameter,
+    length, gear positions, enough elements)."""
+    return ShaftGeometry(
         length_m=shaft.length_m,
         section_diameters_m=shaft.section_diameters_m or (shaft.diameter_m,),
         gear_positions_m=shaft.gear_positions_m,
-        bearing_positions_m=seats,
+        bearing_positions_m=shaft.bearing_positions_m or (0.0, shaft.length_m),
         elements=shaft.elements,
         step_positions_m=shaft.step_positions_m,
     )
-    segments = (
-        len(np.unique(np.concatenate([[0.0, shaft.length_m], seats, shaft.gear_positions_m, shaft.step_positions_m])))
-        - 1
-    )
-    if shaft.elements < segments:
-        raise ConfigError(
-            f"{path}.elements = {shaft.elements}: allowed at least {segments}, one per segment between "
-            "the gears, bearing seats and diameter steps"
-        )
-    return geometry
 
 
 def seat_bearing_names(shaft: ShaftConfig, n_seats: int) -> tuple:
@@ -199,16 +176,10 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
     rigid = [i for i in range(len(fplant.gears)) if i not in on_beams]
     b.add_gears(gears=rigid)
     b.add_rotors()
-    b.add_shafts(shafts=[s.name for s in fplant.shafts if s.name not in names])
     b.add_bearings(gears=rigid)
     mat = config.material
     beams = []
     for name in names:
-        if name != "intermediate":
-            raise ConfigError(
-                f"model.flexible_shafts = {list(names)}: allowed 'intermediate' (a rotor coupled to a "
-                "beam end is not built yet)"
-            )
         shaft = config.shaft(name)
         geometry = shaft_geometry(shaft)
         gear_indices = [GEAR_NAMES.index(g) for g in SHAFT_GEARS[name]]
@@ -258,6 +229,9 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
         g = mat.youngs_modulus_pa / (2.0 * (1.0 + mat.poisson_ratio))
         k_t = torsional_stiffness_nm_rad(x, diameters, g, *sorted(geometry.gear_positions_m))
         beams.append(BeamRecord(name, x, beam.nodes, beam.elements, seats, energy_sensors, seat_sensors, k_t))
+    # The beam shafts' entries have no stiffness in fplant: what add_shafts builds for them is
+    # their torsional damper between the two gears' spins.
+    b.add_shafts()
     if meshes and fplant.meshes:
         b.add_meshes()
     b.add_drive()

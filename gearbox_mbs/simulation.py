@@ -252,10 +252,12 @@ def simulate(
     # The output starts EDGE_SAMPLES in at the earliest, past the decimation filter's start edge.
     start = max(so.settle_time_s, EDGE_SAMPLES / fs)
     window = (start - 0.25 / fs, start + duration + 0.25 / fs)
+    # The model's own plant: a variant may build from a changed one (the flexible kind's gears
+    # on beams carry no bearings at their centres), and the power balance must count what was built.
     if watch.failure is None:
-        result = _result(plant, out, fs, window, wall, limit, freqs)
+        result = _result(model.plant, out, fs, window, wall, limit, freqs)
     else:
-        result = _partial_result(plant, out, wall, window[0])
+        result = _partial_result(model.plant, out, wall, window[0])
     result.summary["time_step_s"] = h
     result.summary["model"] = {"kind": kind.name, "coordinates": int(model.mbs.systemData.GetODE2Coordinates().size)}
     if watch.failure is not None:

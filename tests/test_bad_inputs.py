@@ -115,6 +115,23 @@ def _massless_beam(data):
     shaft["gear_positions_mm"] = [100.0]
 
 
+def _flexible(flexible_shafts=None, **shaft_keys):
+    """[model] kind = "flexible" (with `flexible_shafts` when given) and the intermediate
+    shaft's keys set (None: deleted)."""
+
+    def edit(data):
+        data["model"] = {"kind": "flexible"}
+        if flexible_shafts is not None:
+            data["model"]["flexible_shafts"] = flexible_shafts
+        for key, value in shaft_keys.items():
+            if value is None:
+                del data["shaft"][1][key]
+            else:
+                data["shaft"][1][key] = value
+
+    return edit
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -161,6 +178,10 @@ CONFIG_CASES = [
     ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
     ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
     ("beam-positions-massless-shaft", _massless_beam, "shaft[0].length_mm is missing"),
+    ("flexible-shaft-not-built", _flexible(flexible_shafts=["output"]), "model.flexible_shafts"),
+    ("flexible-too-few-elements", _flexible(elements=2), "shaft[1].elements = 2: allowed at least 3"),
+    ("flexible-gear-positions-missing", _flexible(gear_positions_mm=None), "shaft[1].gear_positions_mm is missing"),
+    ("flexible-gears-on-one-node", _flexible(gear_positions_mm=[100.0, 100.0]), "different positions"),
     ("driver-rotor-inertia-tiny", _set(("driver", "rotor_inertia_kg_m2"), 1e-30), "driver.rotor_inertia_kg_m2"),
     ("load-rotor-inertia-huge", _set(("load", "rotor_inertia_kg_m2"), 1e20), "load.rotor_inertia_kg_m2"),
     ("load-torque-huge", _set(("load", "torque_nm"), 1e12), "load.torque_nm"),
