@@ -28,7 +28,7 @@ from .beam_shaft import ShaftGeometry, add_beam_shaft, shaft_layout, torsional_s
 from .config import GEAR_NAMES, SHAFT_GEARS, GearboxConfig, ShaftConfig
 from .exudyn_import import exu
 from .gearbox_rigid3d import PLANT_AXIS_COORDINATE, Rigid3dBuilder, Rigid3dGearbox, gear_inertia
-from .plant import GearboxPlant, diametral_inertia, dof, shaft_shares
+from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, diametral_inertia, dof, shaft_shares
 
 SEAT_AXES = (("z", 0), ("x", 1), ("y", 2))  # plant axis and the Exudyn node coordinate it is
 
@@ -141,10 +141,12 @@ class BeamRecord:
 
 @dataclass
 class FlexibleGearbox(Rigid3dGearbox):
-    """The built flexible system: a Rigid3dGearbox plus its beams (BeamRecord per beam shaft)
-    and the lumped plant it was made from (`lumped_plant`, for the seats' bearings)."""
+    """The built flexible system: a Rigid3dGearbox (its `plant` the flexible_plant) plus its
+    beams (BeamRecord per beam shaft) and the sensors of the gears' and rotors' accelerations
+    (gear index 0..3 or rotor plant index -> sensor)."""
 
     beams: list = dataclasses.field(default_factory=list)
+    acceleration_sensors: dict = dataclasses.field(default_factory=dict)
     kind: str = "flexible"
 
 
@@ -235,9 +237,38 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
     if meshes and fplant.meshes:
         b.add_meshes()
     b.add_drive()
+    # A beam gear's acceleration is not its bearing and mesh forces over its mass (the beam
+    # pushes on it too): every gear's and rotor's comes from the solver's end-of-step
+    # accelerations (ModelKind end_of_step_accelerations).
+    accelerations = {}
+    if output_period_s is not None:
+        nodes = {**{i: b.gear_nodes[i] for i in range(len(fplant.gears))}, **b.rotor_nodes}
+        acceleration = exu.OutputVariableType.Coordinates_tt
+        for index, node in nodes.items():
+            accelerations[index] = b.mbs.AddSensor(
+                SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=acceleration)
+            )
     model = b.finish(output_period_s)
     fields = {f.name: getattr(model, f.name) for f in dataclasses.fields(Rigid3dGearbox) if f.name != "kind"}
-    return FlexibleGearbox(**fields, beams=beams)
+    return FlexibleGearbox(**fields, beams=beams, acceleration_sensors=accelerations)
+
+
+def stored_accelerations(model: FlexibleGearbox) -> np.ndarray:
+    """(n, 18) plant accelerations (m/s^2, rad/s^2) of the gear centres and rotors from the
+    end-of-step acceleration sensors (gear index 0..3 or the rotor's plant index -> sensor)."""
+    mbs = model.mbs
+    out = None
+    for index, sensor in model.acceleration_sensors.items():
+        data = mbs.GetSensorStoredData(sensor)
+        if out is None:
+            out = np.zeros((len(data), N_DOF))
+        if index in (DRIVER, LOAD):
+            out[:, index] = data[:, 1]
+            continue
+        sign = model.gear_frames[index].spin_sign
+        for axis, k in PLANT_AXIS_COORDINATE.items():
+            out[:, dof(index, axis)] = data[:, 1 + k] * (sign if axis == "t" else 1.0)
+    return out
 
 
 def beam_energy_terms(model: FlexibleGearbox, t):
@@ -298,7 +329,7 @@ def flexible_outputs(model: FlexibleGearbox):
         states.v,
         mesh_q,
         mesh_v,
-        states.a,
+        stored_accelerations(model),
         kinetic_energy_j(model, states) + beam_kinetic,
         tilt_stored + beam_stored,
         tilt_loss + seat_loss,
