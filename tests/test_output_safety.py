@@ -46,9 +46,9 @@ def _tree(root: Path) -> dict:
 
 
 def _fake_result(tag: float):
-    """A stand-in SimulationResult: run_files only reads t, signals and summary."""
+    """A stand-in SimulationResult: run_files only reads t, signals, extra and summary."""
     t = np.arange(8) * 1e-4
-    return SimpleNamespace(t=t, signals={"x_m": np.full(8, tag)}, summary={"status": "ok", "tag": tag})
+    return SimpleNamespace(t=t, signals={"x_m": np.full(8, tag)}, extra={}, summary={"status": "ok", "tag": tag})
 
 
 def _never(*args, **kwargs):
