@@ -57,9 +57,11 @@ def main():
             if (kind, n) not in best or r["cost"] < best[(kind, n)]["cost"]:
                 best[(kind, n)] = r
     base = best[("lumped", None)]["cost"]
-    print(
-        "| variant | coordinates | step (us) | RK4 limit (us) | steps per s | cost (s per simulated s) | per step (us) | vs lumped | energy balance error |"
-    )
+    columns = (
+        "variant, coordinates, step (us), RK4 limit (us), steps per s, cost (s per simulated s), "
+        "per step (us), vs lumped, energy balance error"
+    ).split(", ")
+    print("| " + " | ".join(columns) + " |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (kind, n), r in best.items():
         name = kind if n is None else f"{kind}, {n} elements"

@@ -28,7 +28,8 @@ class ShaftGeometry:
     positions (m) of the gear centres and bearing seats, in [0, length_m]. step_positions_m:
     axial positions (m) of diameter steps, strictly inside (0, length_m) and ascending;
     section_diameters_m: one diameter (m) per section, len(step_positions_m) + 1 of them, from
-    s = 0 on. elements: number of beam elements over the whole length.
+    s = 0 on. elements: number of beam elements over the whole length. coupling_positions_m:
+    further axial positions (m) that need a node (where a rotor couples).
     """
 
     length_m: float
@@ -37,6 +38,7 @@ class ShaftGeometry:
     bearing_positions_m: tuple
     elements: int
     step_positions_m: tuple = ()
+    coupling_positions_m: tuple = ()
 
 
 class BeamSection(NamedTuple):
@@ -117,14 +119,26 @@ def element_diameters(x_m, step_positions_m, section_diameters_m) -> np.ndarray:
     return np.asarray(section_diameters_m, dtype=float)[np.searchsorted(step_positions_m, middle)]
 
 
-def shaft_layout(geometry: ShaftGeometry):
-    """(x (n,) m, gear node indices, seat node indices, element diameters (n - 1,) m) of
-    `geometry`: nodes at its gears, bearing seats and diameter steps."""
-    fixed = np.concatenate([geometry.gear_positions_m, geometry.bearing_positions_m, geometry.step_positions_m])
+class ShaftLayout(NamedTuple):
+    """The mesh of a ShaftGeometry: node positions x_m (n,) m; the node indices of its gears,
+    bearing seats and couplings (in the geometry's order); element diameters (n - 1,) m."""
+
+    x_m: np.ndarray
+    gear_index: np.ndarray
+    seat_index: np.ndarray
+    coupling_index: np.ndarray
+    diameters_m: np.ndarray
+
+
+def shaft_layout(geometry: ShaftGeometry) -> ShaftLayout:
+    """The ShaftLayout of `geometry`: nodes at its gears, bearing seats, diameter steps and
+    couplings."""
+    groups = (geometry.gear_positions_m, geometry.bearing_positions_m, geometry.coupling_positions_m)
+    fixed = np.concatenate([*groups, geometry.step_positions_m])
     x, index = node_layout(geometry.length_m, fixed, geometry.elements)
-    n_gears, n_seats = len(geometry.gear_positions_m), len(geometry.bearing_positions_m)
+    ends = np.cumsum([0] + [len(g) for g in groups])
     diameters = element_diameters(x, geometry.step_positions_m, geometry.section_diameters_m)
-    return x, index[:n_gears], index[n_gears : n_gears + n_seats], diameters
+    return ShaftLayout(x, *(index[a:b] for a, b in zip(ends[:-1], ends[1:])), diameters)
 
 
 def torsional_stiffness_nm_rad(x_m, diameters_m, shear_modulus_pa, s_a_m, s_b_m) -> float:
@@ -141,13 +155,14 @@ def torsional_stiffness_nm_rad(x_m, diameters_m, shear_modulus_pa, s_a_m, s_b_m)
 class BeamShaft:
     """A beam shaft in an Exudyn system: its nodes (Exudyn node numbers, ascending s), their
     positions x_m (n,) m along the shaft, the elements (object numbers), and the node numbers
-    at the gears and at the bearing seats (in the geometry's order)."""
+    at the gears, the bearing seats and the couplings (in the geometry's order)."""
 
     nodes: list
     x_m: np.ndarray
     elements: list
     gear_nodes: list
     seat_nodes: list
+    coupling_nodes: list
 
 
 def add_beam_shaft(
@@ -173,7 +188,8 @@ def add_beam_shaft(
 
     from .exudyn_import import exu
 
-    x, gear_index, seat_index, diameters = shaft_layout(geometry)
+    layout = shaft_layout(geometry)
+    x, diameters = layout.x_m, layout.diameters_m
     n = len(x)
     q0 = np.zeros((n, 6)) if initial_coordinates is None else np.asarray(initial_coordinates, dtype=float)
     v0 = np.zeros((n, 6)) if initial_velocities is None else np.asarray(initial_velocities, dtype=float)
@@ -208,4 +224,4 @@ def add_beam_shaft(
                 )
             )
         )
-    return BeamShaft(nodes, x, elements, [nodes[i] for i in gear_index], [nodes[i] for i in seat_index])
+    return BeamShaft(nodes, x, elements, *([nodes[i] for i in group] for group in layout[1:4]))

@@ -27,6 +27,7 @@ from user_forces.mesh_stiffness import tooth_outline
 from user_forces.tooth_compliance import tooth_root_geometry
 from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 
+from .beam_shaft import element_diameters, torsional_stiffness_nm_rad
 from .errors import ConfigError
 
 DEFAULT_PRESET = "wind_turbine_rig"
@@ -39,9 +40,8 @@ BEAM_ELEMENTS = 16  # [[shaft]] elements: the preset's intermediate shaft (READM
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 # [model] kind: the multibody variant the dynamics commands build (docs/model.md, "Model kinds").
 MODEL_KINDS = ("lumped", "rigid3d", "flexible")
-# The shafts the flexible variant can make beams: those whose both ends carry gears (a rotor
-# coupled to a beam end is not built yet).
-FLEXIBLE_SHAFTS = ("intermediate",)
+# The rotor each end shaft couples to, and where on the shaft by default (README, "Flexible shafts").
+SHAFT_ROTORS = {"input": "driver", "output": "load"}
 
 # Bounds of physical magnitudes: wide enough for any real gearbox from a lab rig (gears of a few
 # grams, shafts with flexible couplings) to a multi-MW wind turbine (ring gears of tons, MN m
@@ -292,7 +292,7 @@ class ShaftConfig:
     the beam geometry (docs/model.md, "The flexible variant"), SI units: gear centres and
     bearing seats along the shaft (s = 0 .. length_m), which [[bearing]] each seat takes its
     stiffness from, the element count, optional diameter steps (section i runs up to
-    step_positions_m[i])."""
+    step_positions_m[i]) and, for the input and output shafts, where the rotor couples."""
 
     name: str
     torsional_stiffness_nm_rad: float
@@ -305,6 +305,18 @@ class ShaftConfig:
     elements: int = BEAM_ELEMENTS
     step_positions_m: tuple = ()
     section_diameters_m: tuple | None = None
+    coupling_position_m: float | None = None
+
+    @property
+    def coupling_m(self) -> float | None:
+        """Where the rotor couples to the beam (m along the shaft): the input shaft's driver at
+        s = 0 and the output shaft's load at s = length unless coupling_position_mm says; None
+        for the intermediate shaft or a shaft without a length."""
+        if self.name not in SHAFT_ROTORS or self.length_m is None:
+            return None
+        if self.coupling_position_m is not None:
+            return self.coupling_position_m
+        return 0.0 if self.name == "input" else self.length_m
 
 
 @dataclass(frozen=True)
@@ -321,7 +333,7 @@ class BearingConfig:
 @dataclass(frozen=True)
 class ModelConfig:
     """[model]: which multibody variant the dynamics commands build (MODEL_KINDS) and, for the
-    flexible one, which shafts are beams (FLEXIBLE_SHAFTS)."""
+    flexible one, which shafts are beams (SHAFT_NAMES, each at most once)."""
 
     kind: str = "lumped"
     flexible_shafts: tuple = ("intermediate",)
@@ -405,7 +417,7 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
     gears = SHAFT_GEARS[shaft.name]
     length_mm = None if shaft.length_m is None else shaft.length_m * 1e3
     on_shaft = {"low": 0.0, "high": length_mm if length_mm is not None else 20000.0, "unit": " mm on the shaft"}
-    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm")
+    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm", "coupling_position_mm")
     given = next((k for k in keys if k in t.data), None)
     if given is not None and length_mm is None:
         raise ConfigError(f"{t.path}.length_mm is missing: {t.path}.{given} needs the shaft's length (> 0)")
@@ -439,6 +451,9 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
             f"{t.path}.section_diameters_mm is missing: step_positions_mm gives {len(steps)} steps, "
             f"allowed a list of {len(steps) + 1} diameters in (0, 2000] mm"
         )
+    coupling = None
+    if shaft.name in SHAFT_ROTORS:
+        coupling = t.optional("coupling_position_mm", low=0.0, high=on_shaft["high"])
     elements = t.number("elements", BEAM_ELEMENTS, low=1, high=1000, integer=True)
     t.finish()
     return replace(
@@ -449,13 +464,14 @@ def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
         elements=elements,
         step_positions_m=_mm_all(steps),
         section_diameters_m=_mm_all(diameters),
+        coupling_position_m=_mm(coupling),
     )
 
 
-def _check_beam_shaft(path: str, shaft: ShaftConfig):
+def _check_beam_shaft(path: str, shaft: ShaftConfig, material: Material):
     """ConfigError unless the [[shaft]] at `path` describes a beam: diameter, length, one
-    position per gear (all different), and at least one element per segment between its gears,
-    bearing seats and diameter steps."""
+    position per gear (all different), a rotor coupling apart from the gear, and at least one
+    element per segment between its gears, bearing seats, diameter steps and coupling."""
     gears = SHAFT_GEARS[shaft.name]
     if shaft.length_m is None:
         raise ConfigError(
@@ -470,12 +486,31 @@ def _check_beam_shaft(path: str, shaft: ShaftConfig):
     if len(set(shaft.gear_positions_m)) != len(gears):
         raise ConfigError(f"{path}.gear_positions_mm: allowed different positions, one gear per beam node")
     seats = shaft.bearing_positions_m or (0.0, shaft.length_m)
-    points = {0.0, shaft.length_m, *seats, *shaft.gear_positions_m, *shaft.step_positions_m}
+    coupling = () if shaft.coupling_m is None else (shaft.coupling_m,)
+    if coupling and coupling[0] in shaft.gear_positions_m:
+        raise ConfigError(
+            f"{path}.coupling_position_mm = {coupling[0] * 1e3:g}: allowed a position apart from the gear's "
+            "(the rotor couples to the beam, which carries the torque to the gear)"
+        )
+    points = {0.0, shaft.length_m, *seats, *shaft.gear_positions_m, *shaft.step_positions_m, *coupling}
     if shaft.elements < len(points) - 1:
         raise ConfigError(
             f"{path}.elements = {shaft.elements}: allowed at least {len(points) - 1}, one per segment between "
-            "the shaft's ends, gears, bearing seats and diameter steps"
+            "the shaft's ends, gears, bearing seats, diameter steps and rotor coupling"
         )
+    if coupling:
+        # The [[shaft]]'s torsional stiffness is rotor to gear: the beam's part in series with
+        # the coupling's, so the beam between them must be the stiffer.
+        x = np.array(sorted(points))
+        d = element_diameters(x, shaft.step_positions_m, shaft.section_diameters_m or (shaft.diameter_m,))
+        g = material.youngs_modulus_pa / (2.0 * (1.0 + material.poisson_ratio))
+        ends = sorted((coupling[0], shaft.gear_positions_m[0]))
+        k_beam = torsional_stiffness_nm_rad(x, d, g, *ends)
+        if k_beam <= shaft.torsional_stiffness_nm_rad:
+            raise ConfigError(
+                f"{path}.torsional_stiffness_nm_rad = {shaft.torsional_stiffness_nm_rad:g}: allowed below "
+                f"{k_beam:.4g}, the beam's own G J / l from the coupling to the gear (the rest is the coupling)"
+            )
 
 
 def _mm_all(values):
@@ -597,8 +632,10 @@ def parse_config(data: dict) -> GearboxConfig:
     mo = root.table("model")
     model = ModelConfig(
         kind=mo.choice("kind", "lumped", MODEL_KINDS),
-        flexible_shafts=mo.names("flexible_shafts", FLEXIBLE_SHAFTS, count=(1, 1), options=FLEXIBLE_SHAFTS),
+        flexible_shafts=mo.names("flexible_shafts", ("intermediate",), count=(1, 3), options=SHAFT_NAMES),
     )
+    if len(set(model.flexible_shafts)) != len(model.flexible_shafts):
+        raise ConfigError(f"model.flexible_shafts = {list(model.flexible_shafts)}: allowed each shaft once")
     mo.finish()
     has_dynamics = any(key in data for key in DYNAMICS_SECTIONS)
     driver = load = wear = solver = None
@@ -659,7 +696,7 @@ def parse_config(data: dict) -> GearboxConfig:
         if model.kind == "flexible":
             for t, shaft in zip(shaft_tables, shafts):
                 if shaft.name in model.flexible_shafts:
-                    _check_beam_shaft(t.path, shaft)
+                    _check_beam_shaft(t.path, shaft, material)
         bearings = []
         for t in root.array_of_tables("bearing"):
             bearings.append(

@@ -43,7 +43,17 @@ def shaft_geometry(shaft: ShaftConfig) -> ShaftGeometry:
         bearing_positions_m=shaft.bearing_positions_m or (0.0, shaft.length_m),
         elements=shaft.elements,
         step_positions_m=shaft.step_positions_m,
+        coupling_positions_m=() if shaft.coupling_m is None else (shaft.coupling_m,),
     )
+
+
+def coupling_stiffness_nm_rad(shaft_stiffness_nm_rad: float, beam_stiffness_nm_rad: float) -> float:
+    """Torsional stiffness (N m/rad) of the coupling between a rotor and its beam shaft: what,
+    in series with the beam between the coupling and the gear (`beam_stiffness_nm_rad`), gives
+    the `[[shaft]]`'s torsional stiffness from rotor to gear, 1 / (1/k_shaft - 1/k_beam); inf
+    when the beam alone is as soft (config refuses a beam softer than that)."""
+    rest = 1.0 / shaft_stiffness_nm_rad - 1.0 / beam_stiffness_nm_rad
+    return 1.0 / rest if rest > 0 else float("inf")
 
 
 def seat_bearing_names(shaft: ShaftConfig, n_seats: int) -> tuple:
@@ -95,8 +105,10 @@ def flexible_shafts(config: GearboxConfig) -> tuple:
 def flexible_plant(plant: GearboxPlant) -> GearboxPlant:
     """`plant` as the flexible builder needs it: the gears of the beam shafts bare (mass and
     inertias of the gear alone: the beam carries the shaft), without bearings or tilt springs
-    at their centres (theirs are at the seats), the beam shafts' torsional stiffness zero (the
-    beam is the spring; the damping stays). Meshes, rotors and the static state unchanged."""
+    at their centres (theirs are at the seats), the rotors of beam end shafts without their share
+    of the shaft, the beam shafts' torsional stiffness zero (the beam, and a rotor's coupling, are
+    the spring; the damping stays, from gear to gear or rotor to gear). Meshes and the static
+    state unchanged."""
     config = plant.config
     names = flexible_shafts(config)
     shares = shaft_shares(config)
@@ -121,13 +133,19 @@ def flexible_plant(plant: GearboxPlant) -> GearboxPlant:
                 tilt_damping_nms_rad=0.0,
             )
     shafts = [dataclasses.replace(s, stiffness_nm_rad=0.0) if s.name in names else s for s in plant.shafts]
-    return dataclasses.replace(plant, gears=gears, shafts=shafts)
+    rotors = {
+        "driver_inertia_kg_m2": plant.driver_inertia_kg_m2 - ("input" in names) * shares["driver_rotor"][1],
+        "load_inertia_kg_m2": plant.load_inertia_kg_m2 - ("output" in names) * shares["load_rotor"][1],
+    }
+    return dataclasses.replace(plant, gears=gears, shafts=shafts, **rotors)
 
 
 @dataclass
 class BeamRecord:
     """One beam shaft in a built model: its name, node positions x_m (n,) m, Exudyn nodes and
-    elements, the seats (Seat), and the sensor numbers of its element energies and seat states."""
+    elements, the seats (Seat), the sensor numbers of its element energies and seat states, the
+    beam's torsional stiffness between its torque-carrying points (N m/rad: gear to gear, or
+    coupling to gear), and for an end shaft its rotor coupling."""
 
     name: str
     x_m: np.ndarray
@@ -137,6 +155,7 @@ class BeamRecord:
     energy_sensors: list
     seat_sensors: list
     torsional_stiffness_nm_rad: float
+    coupling: tuple | None = None  # (rotor plant index, coupling stiffness N m/rad, sensor of the coupling node)
 
 
 @dataclass
@@ -150,28 +169,111 @@ class FlexibleGearbox(Rigid3dGearbox):
     kind: str = "flexible"
 
 
-def _initial_node_states(plant, gear_indices, gear_x, x, spin_sign):
+def _initial_node_states(plant, gear_indices, gear_x, x, spin_sign, spin_anchor=None):
     """(q0, v0) (n, 6) for beam nodes at positions x (m): translations and spin linearly
     interpolated between the gears' static values (flat beyond them: a uniform shaft twists
-    linearly between the gears that load it), every node at the shaft speed, no tilt."""
+    linearly between the points that load it), every node at the shaft speed, no tilt.
+    `spin_anchor`: (position m, plant spin rad) of a further torque-carrying point (a rotor
+    coupling) for the spin."""
     q0p, v0p = plant.initial_positions, plant.speeds_rad_s
-    order = np.argsort(gear_x)
-    xs = np.asarray(gear_x, dtype=float)[order]
+    gear_x = np.asarray(gear_x, dtype=float)
     q0, v0 = np.zeros((len(x), 6)), np.zeros((len(x), 6))
     for axis, k in PLANT_AXIS_COORDINATE.items():
-        values = np.array([q0p[dof(gear_indices[o], axis)] for o in order])
-        speeds = np.array([v0p[dof(gear_indices[o], axis)] for o in order])
+        points = list(zip(gear_x, (q0p[dof(i, axis)] for i in gear_indices)))
+        if axis == "t" and spin_anchor is not None:
+            points.append(spin_anchor)
+        points.sort()
         scale = spin_sign if axis == "t" else 1.0
-        q0[:, k] = scale * np.interp(x, xs, values)
-        v0[:, k] = scale * np.interp(x, xs, speeds)
+        q0[:, k] = scale * np.interp(x, [p for p, _ in points], [v for _, v in points])
+        v0[:, k] = scale * v0p[dof(gear_indices[0], axis)]
     return q0, v0
+
+
+def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool) -> BeamRecord:
+    """Shaft `name` as a beam in the builder `b` (its plant the flexible_plant of the lumped
+    `plant`): the beam, its gears' bodies on their nodes (recorded in b.gear_nodes), the seat
+    spring-dampers and, for an end shaft, the coupling spring from the rotor to the beam;
+    energy and seat sensors when `record`. Returns the BeamRecord."""
+    config, fplant = plant.config, b.plant
+    mat, shaft = config.material, config.shaft(name)
+    geometry = shaft_geometry(shaft)
+    gear_indices = [GEAR_NAMES.index(g) for g in SHAFT_GEARS[name]]
+    # Every shaft's nodes spin as their gears (rigid3d's sign); the end shafts turn
+    # counter-clockwise (+1), so a rotor's spin and its coupling node's agree, as in add_shafts.
+    sign = b.gear_frames[gear_indices[0]].spin_sign
+    layout = shaft_layout(geometry)
+    g = mat.youngs_modulus_pa / (2.0 * (1.0 + mat.poisson_ratio))
+    carrying = [*geometry.gear_positions_m, *geometry.coupling_positions_m]
+    k_beam = torsional_stiffness_nm_rad(layout.x_m, layout.diameters_m, g, min(carrying), max(carrying))
+    anchor, rotor = None, None
+    if geometry.coupling_positions_m:
+        rotor = DRIVER if name == "input" else LOAD
+        k_c = coupling_stiffness_nm_rad(shaft.torsional_stiffness_nm_rad, k_beam)
+        theta_r, theta_g = plant.initial_positions[rotor], plant.initial_positions[dof(gear_indices[0], "t")]
+        # The static twist rotor -> gear shared in proportion to the compliances.
+        anchor = (
+            geometry.coupling_positions_m[0],
+            theta_r + (theta_g - theta_r) * shaft.torsional_stiffness_nm_rad / k_c,
+        )
+    q0, v0 = _initial_node_states(fplant, gear_indices, geometry.gear_positions_m, layout.x_m, sign, anchor)
+    beam = add_beam_shaft(
+        b.mbs,
+        geometry,
+        mat.youngs_modulus_pa,
+        mat.poisson_ratio,
+        mat.density_kg_m3,
+        name=f"{name}_shaft",
+        initial_coordinates=q0,
+        initial_velocities=v0,
+    )
+    for i, node in zip(gear_indices, beam.gear_nodes):
+        gear = fplant.gears[i]
+        b.mbs.AddObject(
+            ObjectRigidBody(name=f"{gear.name}_body", nodeNumber=node, mass=gear.mass_kg, inertia=gear_inertia(gear))
+        )
+        b.gear_nodes[i] = node
+    seats = seats_of(plant, shaft, layout.seat_index)
+    for k, (seat, node) in enumerate(zip(seats, beam.seat_nodes)):
+        for axis, coordinate in SEAT_AXES:
+            stiff = seat.axial_stiffness_n_m if axis == "z" else seat.radial_stiffness_n_m
+            damp = seat.axial_damping_ns_m if axis == "z" else seat.radial_damping_ns_m
+            b._spring(f"{name}_seat{k}_{axis}", b.ground_marker, b._marker(node, coordinate), stiff, damp)
+    coupling = None
+    if rotor is not None:
+        node = beam.coupling_nodes[0]
+        spin = PLANT_AXIS_COORDINATE["t"]
+        b._spring(f"{name}_coupling", b._marker(b.rotor_nodes[rotor]), b._marker(node, spin), k_c, 0.0)
+        sensor = None
+        if record:
+            sensor = b.mbs.AddSensor(
+                SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=exu.OutputVariableType.Coordinates)
+            )
+        coupling = (rotor, k_c, sensor)
+    energy_sensors, seat_sensors = [], []
+    if record:
+        for element in beam.elements:
+            energy_sensors.append(
+                tuple(
+                    b.mbs.AddSensor(SensorBody(bodyNumber=element, storeInternal=True, outputVariableType=kind))
+                    for kind in (exu.OutputVariableType.KineticEnergy, exu.OutputVariableType.PotentialEnergy)
+                )
+            )
+        for node in beam.seat_nodes:
+            seat_sensors.append(
+                tuple(
+                    b.mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=kind))
+                    for kind in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t)
+                )
+            )
+    return BeamRecord(
+        name, layout.x_m, beam.nodes, beam.elements, seats, energy_sensors, seat_sensors, k_beam, coupling
+    )
 
 
 def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> FlexibleGearbox:
     """The gearbox of the lumped `plant` with the `[model] flexible_shafts` as beams, state
     sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out."""
-    config = plant.config
-    names = flexible_shafts(config)
+    names = flexible_shafts(plant.config)
     fplant = flexible_plant(plant)
     b = Rigid3dBuilder(fplant)
     on_beams = {GEAR_NAMES.index(g) for name in names for g in SHAFT_GEARS[name]}
@@ -179,60 +281,9 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
     b.add_gears(gears=rigid)
     b.add_rotors()
     b.add_bearings(gears=rigid)
-    mat = config.material
-    beams = []
-    for name in names:
-        shaft = config.shaft(name)
-        geometry = shaft_geometry(shaft)
-        gear_indices = [GEAR_NAMES.index(g) for g in SHAFT_GEARS[name]]
-        sign = b.gear_frames[gear_indices[0]].spin_sign
-        x, gear_nodes, seat_nodes, diameters = shaft_layout(geometry)
-        q0, v0 = _initial_node_states(fplant, gear_indices, geometry.gear_positions_m, x, sign)
-        beam = add_beam_shaft(
-            b.mbs,
-            geometry,
-            mat.youngs_modulus_pa,
-            mat.poisson_ratio,
-            mat.density_kg_m3,
-            name=f"{name}_shaft",
-            initial_coordinates=q0,
-            initial_velocities=v0,
-        )
-        for i, node in zip(gear_indices, beam.gear_nodes):
-            gear = fplant.gears[i]
-            b.mbs.AddObject(
-                ObjectRigidBody(
-                    name=f"{gear.name}_body", nodeNumber=node, mass=gear.mass_kg, inertia=gear_inertia(gear)
-                )
-            )
-            b.gear_nodes[i] = node
-        seats = seats_of(plant, shaft, seat_nodes)
-        for k, (seat, node) in enumerate(zip(seats, beam.seat_nodes)):
-            for axis, coordinate in SEAT_AXES:
-                stiff = seat.axial_stiffness_n_m if axis == "z" else seat.radial_stiffness_n_m
-                damp = seat.axial_damping_ns_m if axis == "z" else seat.radial_damping_ns_m
-                b._spring(f"{name}_seat{k}_{axis}", b.ground_marker, b._marker(node, coordinate), stiff, damp)
-        energy_sensors, seat_sensors = [], []
-        if output_period_s is not None:
-            for element in beam.elements:
-                energy_sensors.append(
-                    tuple(
-                        b.mbs.AddSensor(SensorBody(bodyNumber=element, storeInternal=True, outputVariableType=kind))
-                        for kind in (exu.OutputVariableType.KineticEnergy, exu.OutputVariableType.PotentialEnergy)
-                    )
-                )
-            for node in beam.seat_nodes:
-                seat_sensors.append(
-                    tuple(
-                        b.mbs.AddSensor(SensorNode(nodeNumber=node, storeInternal=True, outputVariableType=kind))
-                        for kind in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t)
-                    )
-                )
-        g = mat.youngs_modulus_pa / (2.0 * (1.0 + mat.poisson_ratio))
-        k_t = torsional_stiffness_nm_rad(x, diameters, g, *sorted(geometry.gear_positions_m))
-        beams.append(BeamRecord(name, x, beam.nodes, beam.elements, seats, energy_sensors, seat_sensors, k_t))
+    beams = [_add_beam(b, plant, name, output_period_s is not None) for name in names]
     # The beam shafts' entries have no stiffness in fplant: what add_shafts builds for them is
-    # their torsional damper between the two gears' spins.
+    # their torsional damper, gear to gear or rotor to gear.
     b.add_shafts()
     if meshes and fplant.meshes:
         b.add_meshes()
@@ -271,10 +322,11 @@ def stored_accelerations(model: FlexibleGearbox) -> np.ndarray:
     return out
 
 
-def beam_energy_terms(model: FlexibleGearbox, t):
+def beam_energy_terms(model: FlexibleGearbox, t, rotor_angles):
     """(kinetic J (n,), stored J (n,), dissipated power W (n,)) of the beams on the sensor grid
-    `t` (n,) s: the elements' kinetic and strain energy (Exudyn's, per element) and the seats'
-    spring energy 1/2 k u^2 and damper power c u_t^2."""
+    `t` (n,) s: the elements' kinetic and strain energy (Exudyn's, per element), the seats'
+    spring energy 1/2 k u^2 and damper power c u_t^2, and the rotor couplings' 1/2 k_c twist^2
+    (twist = coupling node spin - rotor angle, `rotor_angles` (n, 18) the plant coordinates)."""
     mbs = model.mbs
     kinetic, stored, loss = np.zeros(len(t)), np.zeros(len(t)), np.zeros(len(t))
     for beam in model.beams:
@@ -287,6 +339,10 @@ def beam_energy_terms(model: FlexibleGearbox, t):
             c = np.array([seat.axial_damping_ns_m, seat.radial_damping_ns_m, seat.radial_damping_ns_m])
             stored += 0.5 * (q * q) @ k
             loss += (v * v) @ c
+        if beam.coupling is not None:
+            rotor, k_c, sensor = beam.coupling
+            twist = mbs.GetSensorStoredData(sensor)[:, 1 + PLANT_AXIS_COORDINATE["t"]] - rotor_angles[:, rotor]
+            stored += 0.5 * k_c * twist**2
     return kinetic, stored, loss
 
 
@@ -322,7 +378,7 @@ def flexible_outputs(model: FlexibleGearbox):
     states = model.stored_states()
     mesh_q, mesh_v = mesh_point_states(model, states)
     tilt_stored, tilt_loss = tilt_energy_terms(model, states)
-    beam_kinetic, beam_stored, seat_loss = beam_energy_terms(model, states.t)
+    beam_kinetic, beam_stored, seat_loss = beam_energy_terms(model, states.t, states.q)
     return ModelOutputs(
         states.t,
         states.q,

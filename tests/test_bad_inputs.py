@@ -132,6 +132,16 @@ def _flexible(flexible_shafts=None, **shaft_keys):
     return edit
 
 
+def _flexible_end(shaft, **keys):
+    """The input (index 0) or output shaft made a beam, with its keys set."""
+
+    def edit(data):
+        data["model"] = {"kind": "flexible", "flexible_shafts": [shaft]}
+        data["shaft"][("input", "intermediate", "output").index(shaft)].update(keys)
+
+    return edit
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -178,7 +188,13 @@ CONFIG_CASES = [
     ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
     ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
     ("beam-positions-massless-shaft", _massless_beam, "shaft[0].length_mm is missing"),
-    ("flexible-shaft-not-built", _flexible(flexible_shafts=["output"]), "model.flexible_shafts"),
+    ("flexible-shaft-twice", _flexible(flexible_shafts=["output", "output"]), "allowed each shaft once"),
+    ("flexible-shaft-unknown", _flexible(flexible_shafts=["main"]), "model.flexible_shafts"),
+    ("coupling-off-shaft", _set(("shaft", 0, "coupling_position_mm"), -1.0), "shaft[0].coupling_position_mm"),
+    ("coupling-on-intermediate", _set(("shaft", 1, "coupling_position_mm"), 0.0), "shaft[1].coupling_position_mm"),
+    ("coupling-at-the-gear", _flexible_end("input", coupling_position_mm=150.0), "apart from the gear"),
+    # 60 mm x 150 mm from coupling to gear: G J / l = 6.72e5 N m/rad, below the 1e6 asked.
+    ("beam-softer-than-shaft", _flexible_end("input", torsional_stiffness_nm_rad=1e6), "allowed below 6.721e+05"),
     ("flexible-too-few-elements", _flexible(elements=2), "shaft[1].elements = 2: allowed at least 3"),
     ("flexible-gear-positions-missing", _flexible(gear_positions_mm=None), "shaft[1].gear_positions_mm is missing"),
     ("flexible-gears-on-one-node", _flexible(gear_positions_mm=[100.0, 100.0]), "different positions"),

@@ -115,7 +115,8 @@ def test_node_layout_refuses_too_few_elements_and_positions_off_the_shaft():
 
 def test_stepped_diameters_follow_the_element_midpoints():
     geometry = ShaftGeometry(0.25, (0.025, 0.03, 0.04), (0.06,), (0.0, 0.25), 10, step_positions_m=(0.1, 0.2))
-    x, gears, seats, d = shaft_layout(geometry)
+    x, gears, seats, couplings, d = shaft_layout(geometry)
+    assert len(couplings) == 0
     middle = 0.5 * (x[1:] + x[:-1])
     np.testing.assert_array_equal(d, np.where(middle < 0.1, 0.025, np.where(middle < 0.2, 0.03, 0.04)))
     assert x[gears[0]] == pytest.approx(0.06) and list(x[seats]) == [0.0, 0.25]

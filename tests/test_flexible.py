@@ -126,3 +126,57 @@ def test_flexible_step_is_set_by_stability_not_by_the_beams_top_mode(flexible_ru
     nyquist = 0.5 * 4 * solver["sample_rate_hz"]
     band = max(f for f in summary["natural_frequencies_hz"] if f <= nyquist)
     assert h * 2 * math.pi * band <= solver["accuracy_h_omega"]
+
+
+@functools.lru_cache(maxsize=1)
+def all_beams():
+    """Every shaft a beam: plant, model without meshes, linearized (M, K)."""
+    data = flexible_data()
+    data["model"]["flexible_shafts"] = ["input", "intermediate", "output"]
+    plant = gearbox_plant(parse_config(data))
+    model = build_flexible_gearbox(plant, None, meshes=False)
+    m, k, _ = model.mbs.ComputeLinearizedSystem()
+    return plant, model, np.asarray(m), np.asarray(k)
+
+
+@pytest.mark.parametrize("shaft, rotor, gear", [("input", 16, 0), ("output", 17, 3)])
+def test_a_rotor_coupled_beam_keeps_the_lumped_inertia_and_torsional_stiffness(shaft, rotor, gear):
+    # docs/checks.md "The flexible variant": the rotor couples to the beam through the spring
+    # that, in series with the beam from the coupling to the gear, is the [[shaft]]'s
+    # torsional stiffness. Condensed onto the rotor and the gear spin, Exudyn's linearized
+    # stiffness is that stiffness; the rotor, beam and bare gear together have the lumped
+    # rotor's and gear's polar inertia (each carries half the shaft there).
+    plant, model, m, k = all_beams()
+    beam = next(b for b in model.beams if b.name == shaft)
+    spins = [model.mbs.GetNodeODE2Index(n) + 3 for n in beam.nodes]
+    r = model.mbs.GetNodeODE2Index(model.driver_node if shaft == "input" else model.load_node)
+    g = model.mbs.GetNodeODE2Index(model.gear_nodes[gear]) + 3
+    inner = [i for i in spins if i != g]
+    outer = [r, g]
+    condensed = k[np.ix_(outer, outer)] - k[np.ix_(outer, inner)] @ np.linalg.solve(
+        k[np.ix_(inner, inner)], k[np.ix_(inner, outer)]
+    )
+    expected = plant.shafts[("input", "intermediate", "output").index(shaft)].stiffness_nm_rad
+    np.testing.assert_allclose(condensed, expected * np.array([[1, -1], [-1, 1]]), rtol=1e-6)
+    idx = [r, *spins]
+    ones = np.ones(len(idx))
+    lumped = plant.mass_vector[rotor] + plant.gears[gear].inertia_kg_m2
+    assert ones @ m[np.ix_(idx, idx)] @ ones == pytest.approx(lumped, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_every_shaft_a_beam_keeps_the_energy_balance():
+    # Three beams of 4 elements each (a short run), 0.01 s settle: the start transient in the
+    # 5 ms window, the rotor couplings' energy counted. 0.5 %: the issue's tolerance; measured 2.2e-5.
+    from gearbox_mbs.config import load_config
+    from gearbox_mbs.simulation import simulate
+
+    overrides = {
+        "model.kind": "flexible",
+        "model.flexible_shafts": ["input", "intermediate", "output"],
+        "solver.settle_time_s": 0.01,
+        **{f"shaft.{name}.elements": 4 for name in ("input", "intermediate", "output")},
+    }
+    summary = simulate(load_config(overrides=overrides), duration_s=0.005).summary
+    assert summary["model"] == {"kind": "flexible", "coordinates": 6 * 3 * 5 + 2}
+    assert summary["energy_balance_error"] < 0.005
