@@ -413,14 +413,10 @@ class GearboxConfig:
 def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
     """`shaft` with the beam geometry keys of its [[shaft]] table `t` (read for every shaft, so
     a config can switch [model] kind; used by the flexible variant). Positions lie on the
-    shaft, so they need length_mm."""
+    shaft, within length_mm when it is given (a beam needs it: _check_beam_shaft)."""
     gears = SHAFT_GEARS[shaft.name]
     length_mm = None if shaft.length_m is None else shaft.length_m * 1e3
     on_shaft = {"low": 0.0, "high": length_mm if length_mm is not None else 20000.0, "unit": " mm on the shaft"}
-    keys = ("gear_positions_mm", "bearing_positions_mm", "step_positions_mm", "coupling_position_mm")
-    given = next((k for k in keys if k in t.data), None)
-    if given is not None and length_mm is None:
-        raise ConfigError(f"{t.path}.length_mm is missing: {t.path}.{given} needs the shaft's length (> 0)")
     gear_positions = t.numbers("gear_positions_mm", None, count=len(gears), **on_shaft)
     seats = t.numbers("bearing_positions_mm", None, count=(2, 4), **on_shaft)
     n_seats = 2 if seats is None else len(seats)

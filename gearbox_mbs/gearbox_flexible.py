@@ -274,11 +274,14 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
     """The gearbox of the lumped `plant` with the `[model] flexible_shafts` as beams, state
     sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out."""
     names = flexible_shafts(plant.config)
-    fplant = flexible_plant(plant)
-    b = Rigid3dBuilder(fplant)
     on_beams = {GEAR_NAMES.index(g) for name in names for g in SHAFT_GEARS[name]}
-    rigid = [i for i in range(len(fplant.gears)) if i not in on_beams]
+    rigid = [i for i in range(len(plant.gears)) if i not in on_beams]
+    # The rigid gears from the lumped plant (their bodies and bearings are its; their start may
+    # need its static state, which the flexible plant, without bearings on the beam gears, has
+    # not); everything after from the flexible plant.
+    b = Rigid3dBuilder(plant)
     b.add_gears(gears=rigid)
+    b.plant = fplant = flexible_plant(plant)
     b.add_rotors()
     b.add_bearings(gears=rigid)
     beams = [_add_beam(b, plant, name, output_period_s is not None) for name in names]

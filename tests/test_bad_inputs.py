@@ -110,9 +110,8 @@ def _beam_steps(steps, diameters):
 
 
 def _massless_beam(data):
-    shaft = data["shaft"][0]
-    del shaft["diameter_mm"], shaft["length_mm"]
-    shaft["gear_positions_mm"] = [100.0]
+    data["model"] = {"kind": "flexible", "flexible_shafts": ["input"]}
+    del data["shaft"][0]["diameter_mm"], data["shaft"][0]["length_mm"]
 
 
 def _flexible(flexible_shafts=None, **shaft_keys):
@@ -187,7 +186,7 @@ CONFIG_CASES = [
     ("diameter-steps-without-diameters", _beam_steps([120.0], None), "shaft[1].section_diameters_mm is missing"),
     ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
     ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
-    ("beam-positions-massless-shaft", _massless_beam, "shaft[0].length_mm is missing"),
+    ("beam-of-a-massless-shaft", _massless_beam, "shaft[0].diameter_mm and length_mm are missing"),
     ("flexible-shaft-twice", _flexible(flexible_shafts=["output", "output"]), "allowed each shaft once"),
     ("flexible-shaft-unknown", _flexible(flexible_shafts=["main"]), "model.flexible_shafts"),
     ("coupling-off-shaft", _set(("shaft", 0, "coupling_position_mm"), -1.0), "shaft[0].coupling_position_mm"),
