@@ -50,10 +50,9 @@ def shaft_geometry(shaft: ShaftConfig) -> ShaftGeometry:
 def coupling_stiffness_nm_rad(shaft_stiffness_nm_rad: float, beam_stiffness_nm_rad: float) -> float:
     """Torsional stiffness (N m/rad) of the coupling between a rotor and its beam shaft: what,
     in series with the beam between the coupling and the gear (`beam_stiffness_nm_rad`), gives
-    the `[[shaft]]`'s torsional stiffness from rotor to gear, 1 / (1/k_shaft - 1/k_beam); inf
-    when the beam alone is as soft (config refuses a beam softer than that)."""
-    rest = 1.0 / shaft_stiffness_nm_rad - 1.0 / beam_stiffness_nm_rad
-    return 1.0 / rest if rest > 0 else float("inf")
+    the `[[shaft]]`'s torsional stiffness from rotor to gear, 1 / (1/k_shaft - 1/k_beam) (config
+    refuses a beam as soft as the shaft or softer)."""
+    return 1.0 / (1.0 / shaft_stiffness_nm_rad - 1.0 / beam_stiffness_nm_rad)
 
 
 def seat_bearing_names(shaft: ShaftConfig, n_seats: int) -> tuple:
@@ -119,7 +118,8 @@ def flexible_plant(plant: GearboxPlant) -> GearboxPlant:
             g = gears[i]
             share_m, share_j = shares[gname]
             m, j = g.mass_kg - share_m, g.inertia_kg_m2 - share_j
-            face = plant.meshes[0 if i < 2 else 1].stage_mesh.stage.face_width_m
+            stage = next(k for k, pair in enumerate(plant.topology.stage_gears) if i in pair)
+            face = plant.meshes[stage].stage_mesh.stage.face_width_m
             gears[i] = dataclasses.replace(
                 g,
                 mass_kg=m,
