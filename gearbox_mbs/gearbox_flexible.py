@@ -27,7 +27,7 @@ from exudyn.itemInterface import ObjectRigidBody, SensorBody, SensorNode
 from .beam_shaft import ShaftGeometry, add_beam_shaft, shaft_layout, torsional_stiffness_nm_rad
 from .config import GEAR_NAMES, SHAFT_GEARS, GearboxConfig, ShaftConfig
 from .exudyn_import import exu
-from .gearbox_rigid3d import PLANT_AXIS_COORDINATE, Rigid3dBuilder, Rigid3dGearbox, gear_inertia
+from .gearbox_rigid3d import PLANT_AXIS_COORDINATE, Rigid3dBuilder, Rigid3dGearbox, gear_frames, gear_inertia
 from .plant import DRIVER, LOAD, N_DOF, GearboxPlant, diametral_inertia, dof, shaft_shares
 
 SEAT_AXES = (("z", 0), ("x", 1), ("y", 2))  # plant axis and the Exudyn node coordinate it is
@@ -189,11 +189,13 @@ def _initial_node_states(plant, gear_indices, gear_x, x, spin_sign, spin_anchor=
     return q0, v0
 
 
-def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool) -> BeamRecord:
+def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool, deflection=None) -> BeamRecord:
     """Shaft `name` as a beam in the builder `b` (its plant the flexible_plant of the lumped
     `plant`): the beam, its gears' bodies on their nodes (recorded in b.gear_nodes), the seat
     spring-dampers and, for an end shaft, the coupling spring from the rotor to the beam;
-    energy and seat sensors when `record`. Returns the BeamRecord."""
+    energy and seat sensors when `record`. `deflection` (n, 6): the nodes' static translations
+    and tilts (m, rad; spin column unused) replacing the interpolated ones. Returns the
+    BeamRecord."""
     config, fplant = plant.config, b.plant
     mat, shaft = config.material, config.shaft(name)
     geometry = shaft_geometry(shaft)
@@ -216,6 +218,9 @@ def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool) -
             theta_r + (theta_g - theta_r) * shaft.torsional_stiffness_nm_rad / k_c,
         )
     q0, v0 = _initial_node_states(fplant, gear_indices, geometry.gear_positions_m, layout.x_m, sign, anchor)
+    if deflection is not None:
+        bending = [k for k in range(6) if k != PLANT_AXIS_COORDINATE["t"]]
+        q0[:, bending] = deflection[:, bending]
     beam = add_beam_shaft(
         b.mbs,
         geometry,
@@ -270,12 +275,94 @@ def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool) -
     )
 
 
-def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> FlexibleGearbox:
+def static_deflections(plant: GearboxPlant) -> dict:
+    """{shaft name: (n, 6)} the beam nodes' static translations and tilts (m, rad; spin column
+    zero) under the static mesh loads of the lumped `plant` (plant.static_state) on the beam
+    gears, through the coordinate adapter (forces and overturning moments): K u = F over the
+    beam nodes' translations and tilts, K Exudyn's linearized stiffness of the system without
+    meshes (beam, seats), the spins held."""
+    from .plant import static_state
+    from .rigid3d_coordinates import node_forces
+
+    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
+    mbs = support.mbs
+    _, k, _ = (np.asarray(x, dtype=float) for x in mbs.ComputeLinearizedSystem()[:3])
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)
+    f = np.zeros(len(q))
+    beam_gears = {GEAR_NAMES.index(g) for beam in support.beams for g in SHAFT_GEARS[beam.name]}
+    for mesh, load in zip(plant.meshes, static_state(plant).mesh_loads):
+        forces = mesh.kinematics.generalized_forces(
+            load.normal_force_n, load.friction_force_n, load.friction_torque_1_nm, load.friction_torque_2_nm
+        )
+        for slot, gear in enumerate((mesh.driver, mesh.driven)):
+            if gear in beam_gears:
+                base = mbs.GetNodeODE2Index(support.gear_nodes[gear])
+                f[base : base + 6] += node_forces(
+                    q[base : base + 6], forces[4 * slot : 4 * slot + 4], support.gear_frames[gear]
+                )
+    free = [mbs.GetNodeODE2Index(node) + c for beam in support.beams for node in beam.nodes for c in range(6) if c != 3]
+    u = np.zeros(len(q))
+    u[free] = np.linalg.solve(k[np.ix_(free, free)], f[free])
+    out = {}
+    for beam in support.beams:
+        rows = [mbs.GetNodeODE2Index(node) for node in beam.nodes]
+        out[beam.name] = np.array([u[r : r + 6] for r in rows])
+    return out
+
+
+def static_start_positions(plant: GearboxPlant, deflections: dict, frames) -> np.ndarray:
+    """(18,) plant coordinates to start from: the lumped static state with each beam gear's
+    centre at its beam node's static deflection (`deflections`, static_deflections) and the
+    spins downstream of it turned so that every mesh keeps its static TE (the mesh force stays
+    the static one; each shaft keeps its twist, so its torque too). `frames`: the gears'
+    GearFrames (the mesh point of a tilted gear, rigid3d_coordinates)."""
+    from .gearbox_rigid3d import node_coordinates
+    from .rigid3d_coordinates import mesh_point_coordinates
+
+    config, topo = plant.config, plant.topology
+    q = plant.initial_positions.copy()
+    tilts = {}
+    for name, u in deflections.items():
+        layout = shaft_layout(shaft_geometry(config.shaft(name)))
+        for gname, node in zip(SHAFT_GEARS[name], layout.gear_index):
+            i = GEAR_NAMES.index(gname)
+            for axis, k in PLANT_AXIS_COORDINATE.items():
+                if axis != "t":
+                    q[dof(i, axis)] = u[node, k]
+            tilts[i] = (u[node, 4], u[node, 5])
+
+    def mesh_point(gear):
+        q6 = node_coordinates(q, gear, frames[gear].spin_sign)[:4] + list(tilts.get(gear, (0.0, 0.0)))
+        return mesh_point_coordinates(q6, np.zeros(6), frames[gear])[0]
+
+    for mesh in plant.meshes:  # power-flow order: a mesh's driven shaft drives the next mesh
+        kin = mesh.kinematics
+        target = kin.transmission_error(plant.initial_positions[list(mesh.coordinates)])
+        te = kin.transmission_error(np.concatenate([mesh_point(mesh.driver), mesh_point(mesh.driven)]))
+        turn = (te - target) / kin.base_radius_2_m
+        shaft = topo.gear_shafts[mesh.driven]
+        for i, s in enumerate(topo.gear_shafts):
+            if s == shaft:
+                q[dof(i, "t")] += turn
+        if shaft == topo.gear_shafts[-1]:  # the output shaft carries the load rotor
+            q[LOAD] += turn
+    return q
+
+
+def build_flexible_gearbox(
+    plant: GearboxPlant, output_period_s=None, meshes=True, static_start=True
+) -> FlexibleGearbox:
     """The gearbox of the lumped `plant` with the `[model] flexible_shafts` as beams, state
-    sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out."""
+    sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out.
+    `static_start`: the beams start at their static deflection (`static_deflections`), else
+    at the lumped gears' static displacements interpolated along the shaft."""
     names = flexible_shafts(plant.config)
     on_beams = {GEAR_NAMES.index(g) for name in names for g in SHAFT_GEARS[name]}
     rigid = [i for i in range(len(plant.gears)) if i not in on_beams]
+    deflections = static_deflections(plant) if static_start else {}
+    if deflections:
+        start = static_start_positions(plant, deflections, gear_frames(plant))
+        plant = dataclasses.replace(plant, initial_positions=start)
     # The rigid gears from the lumped plant (their bodies and bearings are its; their start may
     # need its static state, which the flexible plant, without bearings on the beam gears, has
     # not); everything after from the flexible plant.
@@ -284,7 +371,7 @@ def build_flexible_gearbox(plant: GearboxPlant, output_period_s=None, meshes=Tru
     b.plant = fplant = flexible_plant(plant)
     b.add_rotors()
     b.add_bearings(gears=rigid)
-    beams = [_add_beam(b, plant, name, output_period_s is not None) for name in names]
+    beams = [_add_beam(b, plant, name, output_period_s is not None, deflections.get(name)) for name in names]
     # The beam shafts' entries have no stiffness in fplant: what add_shafts builds for them is
     # their torsional damper, gear to gear or rotor to gear.
     b.add_shafts()
@@ -356,7 +443,7 @@ def linearized_matrices(plant: GearboxPlant):
 
     from .gearbox_rigid3d import te_gradients
 
-    support = build_flexible_gearbox(plant, None, meshes=False)
+    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
     m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
     for mesh, g in zip(plant.meshes, te_gradients(support)):
         k = k + mesh.stage_mesh.table.loaded_stiffness_n_m.max() * np.outer(g, g)

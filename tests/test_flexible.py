@@ -23,9 +23,10 @@ def flexible_data(**solver):
 
 @functools.lru_cache(maxsize=1)
 def support():
-    """The flexible gearbox without meshes, its lumped plant and its linearized (M, K)."""
+    """The flexible gearbox without meshes, its lumped plant and its linearized (M, K), the
+    beam straight and untilted (the mass identities below are exact there)."""
     plant = gearbox_plant(parse_config(flexible_data()))
-    model = build_flexible_gearbox(plant, None, meshes=False)
+    model = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
     m, k, _ = model.mbs.ComputeLinearizedSystem()
     return plant, model, np.asarray(m), np.asarray(k)
 
@@ -112,6 +113,18 @@ def test_flexible_energy_balance_within_half_a_percent(flexible_run):
 
 
 @pytest.mark.slow
+def test_flexible_run_starts_at_its_static_state(flexible_run):
+    # docs/model.md "The flexible variant", Start: the beam at its static deflection under the
+    # static mesh loads and the spins turned to keep each mesh's static TE. The mesh damping
+    # power c TE_rate^2 measures the TE vibration: 0.0008 W in a run after the default 0.2 s
+    # settle; 5 ms after a 0.01 s settle it was 0.0044 W from the lumped gears' displacements
+    # interpolated along the beam and 0.13 W from the beam's deflection with the spins left
+    # (the mesh force jumped); now 0.0007 W. Asserted: below 0.002 W.
+    summary, _ = flexible_run
+    assert summary["losses_w"]["mesh_damping"] < 0.002
+
+
+@pytest.mark.slow
 def test_flexible_step_is_set_by_stability_not_by_the_beams_top_mode(flexible_run):
     # docs/model.md "The flexible variant": the accuracy bound h omega <= accuracy_h_omega
     # applies to the modes below the stored states' Nyquist frequency; the beam's element modes
@@ -134,7 +147,7 @@ def all_beams():
     data = flexible_data()
     data["model"]["flexible_shafts"] = ["input", "intermediate", "output"]
     plant = gearbox_plant(parse_config(data))
-    model = build_flexible_gearbox(plant, None, meshes=False)
+    model = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
     m, k, _ = model.mbs.ComputeLinearizedSystem()
     return plant, model, np.asarray(m), np.asarray(k)
 
