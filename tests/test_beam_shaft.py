@@ -176,3 +176,38 @@ def test_eigenfrequency_error_falls_as_elements_grow():
         )
     errors = np.abs(np.array(errors))
     assert np.all(errors[:-1] > 3.0 * errors[1:])
+
+
+def pinned_static_deflection(elements, a_m, force_n=1000.0):
+    """Deflection (m) at s = a_m of the beam shaft on ideal pins (the ends held laterally, one
+    end axially and in spin) under a lateral point load there, from Exudyn's linearized
+    stiffness: K u = F."""
+    geometry = ShaftGeometry(L, (D,), (a_m,), (0.0, L), elements)
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    shaft = add_beam_shaft(mbs, geometry, E, NU, RHO)
+    mbs.Assemble()
+    _, stiffness, _ = mbs.ComputeLinearizedSystem()
+    a, b = (mbs.GetNodeODE2Index(n) for n in shaft.seat_nodes)
+    keep = np.setdiff1d(np.arange(len(stiffness)), [a, a + 1, a + 2, a + 3, b + 1, b + 2])
+    load = np.zeros(len(stiffness))
+    at = mbs.GetNodeODE2Index(shaft.gear_nodes[0]) + 2
+    load[at] = force_n
+    u = np.zeros(len(stiffness))
+    u[keep] = np.linalg.solve(stiffness[np.ix_(keep, keep)], load[keep])
+    return u[at]
+
+
+def test_static_deflection_under_a_point_load_matches_timoshenko():
+    # docs/checks.md "Beam shaft eigenfrequencies" (static deflection): a simply supported beam
+    # under F at a (b = L - a): F a^2 b^2 / (3 E I L) (Roark, simply supported, intermediate
+    # load) plus the shear deflection F a b / (kappa G A L). 1 kN at the preset pinion's
+    # 85 mm: 33.15 um. The flexible start rests on this (gearbox_flexible.static_deflections).
+    # 1 %: as the eigenfrequencies; measured -1.55 %, -0.46 %, -0.10 % at 8, 16, 32 elements,
+    # second order: asserted, at least threefold smaller per doubling.
+    s = circular_section(D, E, NU, RHO)
+    a, b = 0.085, L - 0.085
+    closed = 1000.0 * a**2 * b**2 / (3 * s.stiffness[4] * L) + 1000.0 * a * b / (s.stiffness[1] * L)
+    errors = [abs(pinned_static_deflection(n, a) / closed - 1) for n in (8, 16, 32)]
+    assert errors[1] < 0.01
+    assert errors[0] > 3 * errors[1] > 9 * errors[2]
