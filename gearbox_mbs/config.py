@@ -27,16 +27,22 @@ from user_forces.mesh_stiffness import tooth_outline
 from user_forces.tooth_compliance import tooth_root_geometry
 from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 
+from .beam_shaft import element_diameters, torsional_stiffness_nm_rad
 from .bifurcation_config import BifurcationConfig, parse_bifurcation
 from .errors import ConfigError
 
 DEFAULT_PRESET = "wind_turbine_rig"
 GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
 SHAFT_NAMES = ("input", "intermediate", "output")
+# The gears each shaft carries, in the order of its gear_positions_mm.
+SHAFT_GEARS = {"input": ("gear1",), "intermediate": ("gear2", "gear3"), "output": ("gear4",)}
+BEAM_ELEMENTS = 16  # [[shaft]] elements: the preset's intermediate shaft (README, "Flexible shafts")
 # [lubricant] is not among them: it also serves `gearbox-mbs mesh` rating one stage on its own.
 DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 # [model] kind: the multibody variant the dynamics commands build (docs/model.md, "Model kinds").
 MODEL_KINDS = ("lumped", "rigid3d", "flexible")
+# The rotor each end shaft couples to, and where on the shaft by default (README, "Flexible shafts").
+SHAFT_ROTORS = {"input": "driver", "output": "load"}
 
 # Bounds of physical magnitudes: wide enough for any real gearbox from a lab rig (gears of a few
 # grams, shafts with flexible couplings) to a multi-MW wind turbine (ring gears of tons, MN m
@@ -98,6 +104,41 @@ class _Table:
                 self._key(key), value, low=low, high=high, low_open=low_open, high_open=high_open, integer=integer
             )
         )
+
+    def numbers(self, key, default, *, count, low=None, high=None, low_open=False, high_open=False, unit=""):
+        """A list of `count` numbers (count: an int, or a (least, most) pair), each in the
+        range; `default` when the key is absent."""
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        value = self.data[key]
+        least, most = (count, count) if isinstance(count, int) else count
+        how_many = f"{least}" if least == most else f"{least} to {most}"
+        kind = _range_text(low, high, low_open, high_open, False)
+        if most == 1:
+            kind = kind.replace("values", "value", 1)
+        allowed = f"allowed a list of {how_many} {kind}{unit}"
+        if not isinstance(value, list) or not least <= len(value) <= most:
+            raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}")
+        for i, v in enumerate(value):
+            try:
+                check_number(f"{self._key(key)}[{i}]", v, low=low, high=high, low_open=low_open, high_open=high_open)
+            except ConfigError as e:
+                raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}") from e
+        return tuple(float(v) for v in value)
+
+    def names(self, key, default, *, count, options):
+        """A list of `count` strings, each one of `options`; `default` when the key is absent."""
+        self.used.add(key)
+        if key not in self.data:
+            return default
+        value = self.data[key]
+        least, most = (count, count) if isinstance(count, int) else count
+        how_many = f"{least}" if least == most else f"{least} to {most}"
+        allowed = f"allowed a list of {how_many} names, each one of {', '.join(options)}"
+        if not isinstance(value, list) or not least <= len(value) <= most or any(v not in options for v in value):
+            raise ConfigError(f"{self._key(key)} = {_show(value)}: {allowed}")
+        return tuple(value)
 
     def optional(self, key, **kw):
         if key not in self.data:
@@ -250,11 +291,35 @@ class LoadConfig:
 
 @dataclass(frozen=True)
 class ShaftConfig:
+    """A [[shaft]]. The torsional spring of the lumped and rigid3d models; for a flexible shaft
+    the beam geometry (docs/model.md, "The flexible variant"), SI units: gear centres and
+    bearing seats along the shaft (s = 0 .. length_m), which [[bearing]] each seat takes its
+    stiffness from, the element count, optional diameter steps (section i runs up to
+    step_positions_m[i]) and, for the input and output shafts, where the rotor couples."""
+
     name: str
     torsional_stiffness_nm_rad: float
     torsional_damping_nms_rad: float
     diameter_m: float | None = None
     length_m: float | None = None
+    gear_positions_m: tuple | None = None
+    bearing_positions_m: tuple | None = None
+    seat_bearings: tuple | None = None
+    elements: int = BEAM_ELEMENTS
+    step_positions_m: tuple = ()
+    section_diameters_m: tuple | None = None
+    coupling_position_m: float | None = None
+
+    @property
+    def coupling_m(self) -> float | None:
+        """Where the rotor couples to the beam (m along the shaft): the input shaft's driver at
+        s = 0 and the output shaft's load at s = length unless coupling_position_mm says; None
+        for the intermediate shaft or a shaft without a length."""
+        if self.name not in SHAFT_ROTORS or self.length_m is None:
+            return None
+        if self.coupling_position_m is not None:
+            return self.coupling_position_m
+        return 0.0 if self.name == "input" else self.length_m
 
 
 @dataclass(frozen=True)
@@ -270,9 +335,11 @@ class BearingConfig:
 
 @dataclass(frozen=True)
 class ModelConfig:
-    """[model]: which multibody variant the dynamics commands build (MODEL_KINDS)."""
+    """[model]: which multibody variant the dynamics commands build (MODEL_KINDS) and, for the
+    flexible one, which shafts are beams (SHAFT_NAMES, each at most once)."""
 
     kind: str = "lumped"
+    flexible_shafts: tuple = ("intermediate",)
 
 
 @dataclass(frozen=True)
@@ -380,6 +447,109 @@ class GearboxConfig:
 
 
 # ----------------------------------------------------------------------------- parsing
+def _beam_keys(t: _Table, shaft: ShaftConfig) -> ShaftConfig:
+    """`shaft` with the beam geometry keys of its [[shaft]] table `t` (read for every shaft, so
+    a config can switch [model] kind; used by the flexible variant). Positions lie on the
+    shaft, within length_mm when it is given (a beam needs it: _check_beam_shaft)."""
+    gears = SHAFT_GEARS[shaft.name]
+    length_mm = None if shaft.length_m is None else shaft.length_m * 1e3
+    on_shaft = {"low": 0.0, "high": length_mm if length_mm is not None else 20000.0, "unit": " mm on the shaft"}
+    gear_positions = t.numbers("gear_positions_mm", None, count=len(gears), **on_shaft)
+    seats = t.numbers("bearing_positions_mm", None, count=(2, 4), **on_shaft)
+    n_seats = 2 if seats is None else len(seats)
+    seat_bearings = t.names("seat_bearings", None, count=n_seats, options=gears)
+    steps = t.numbers(
+        "step_positions_mm",
+        (),
+        count=(0, 20),
+        low=0.0,
+        high=on_shaft["high"],
+        low_open=True,
+        high_open=True,
+        unit=" mm, strictly inside the shaft, ascending",
+    )
+    if any(b <= a for a, b in zip(steps, steps[1:])):
+        raise ConfigError(f"{t.path}.step_positions_mm = {list(steps)}: allowed strictly ascending positions")
+    diameters = t.numbers(
+        "section_diameters_mm",
+        None,
+        count=len(steps) + 1,
+        low=0.0,
+        low_open=True,
+        high=2000.0,
+        unit=" mm, one per section (one more than step_positions_mm)",
+    )
+    if steps and diameters is None:
+        raise ConfigError(
+            f"{t.path}.section_diameters_mm is missing: step_positions_mm gives {len(steps)} steps, "
+            f"allowed a list of {len(steps) + 1} diameters in (0, 2000] mm"
+        )
+    coupling = None
+    if shaft.name in SHAFT_ROTORS:
+        coupling = t.optional("coupling_position_mm", low=0.0, high=on_shaft["high"])
+    elements = t.number("elements", BEAM_ELEMENTS, low=1, high=1000, integer=True)
+    t.finish()
+    return replace(
+        shaft,
+        gear_positions_m=_mm_all(gear_positions),
+        bearing_positions_m=_mm_all(seats),
+        seat_bearings=seat_bearings,
+        elements=elements,
+        step_positions_m=_mm_all(steps),
+        section_diameters_m=_mm_all(diameters),
+        coupling_position_m=_mm(coupling),
+    )
+
+
+def _check_beam_shaft(path: str, shaft: ShaftConfig, material: Material):
+    """ConfigError unless the [[shaft]] at `path` describes a beam: diameter, length, one
+    position per gear (all different), a rotor coupling apart from the gear, and at least one
+    element per segment between its gears, bearing seats, diameter steps and coupling."""
+    gears = SHAFT_GEARS[shaft.name]
+    if shaft.length_m is None:
+        raise ConfigError(
+            f"{path}.diameter_mm and length_mm are missing: a flexible shaft ([model] kind = 'flexible') "
+            "needs both (> 0)"
+        )
+    if shaft.gear_positions_m is None:
+        raise ConfigError(
+            f"{path}.gear_positions_mm is missing: a flexible shaft needs a list of {len(gears)} positions "
+            f"in [0, {shaft.length_m * 1e3:g}] mm ({', '.join(gears)})"
+        )
+    if len(set(shaft.gear_positions_m)) != len(gears):
+        raise ConfigError(f"{path}.gear_positions_mm: allowed different positions, one gear per beam node")
+    seats = shaft.bearing_positions_m or (0.0, shaft.length_m)
+    coupling = () if shaft.coupling_m is None else (shaft.coupling_m,)
+    if coupling and coupling[0] in shaft.gear_positions_m:
+        raise ConfigError(
+            f"{path}.coupling_position_mm = {coupling[0] * 1e3:g}: allowed a position apart from the gear's "
+            "(the rotor couples to the beam, which carries the torque to the gear)"
+        )
+    points = {0.0, shaft.length_m, *seats, *shaft.gear_positions_m, *shaft.step_positions_m, *coupling}
+    if shaft.elements < len(points) - 1:
+        raise ConfigError(
+            f"{path}.elements = {shaft.elements}: allowed at least {len(points) - 1}, one per segment between "
+            "the shaft's ends, gears, bearing seats, diameter steps and rotor coupling"
+        )
+    if coupling:
+        # The [[shaft]]'s torsional stiffness is rotor to gear: the beam's part in series with
+        # the coupling's, so the beam between them must be the stiffer.
+        x = np.array(sorted(points))
+        d = element_diameters(x, shaft.step_positions_m, shaft.section_diameters_m or (shaft.diameter_m,))
+        g = material.youngs_modulus_pa / (2.0 * (1.0 + material.poisson_ratio))
+        ends = sorted((coupling[0], shaft.gear_positions_m[0]))
+        k_beam = torsional_stiffness_nm_rad(x, d, g, *ends)
+        if k_beam <= shaft.torsional_stiffness_nm_rad:
+            raise ConfigError(
+                f"{path}.torsional_stiffness_nm_rad = {shaft.torsional_stiffness_nm_rad:g}: allowed below "
+                f"{k_beam:.4g}, the beam's own G J / l from the coupling to the gear (the rest is the coupling)"
+            )
+
+
+def _mm_all(values):
+    return None if values is None else tuple(v * 1e-3 for v in values)
+
+
 def _gear(t: _Table):
     g = GearConfig(
         teeth=t.number("teeth", low=5, high=1000, integer=True),
@@ -503,7 +673,12 @@ def parse_config(data: dict) -> GearboxConfig:
     )
     lu.finish()
     mo = root.table("model")
-    model = ModelConfig(kind=mo.choice("kind", "lumped", MODEL_KINDS))
+    model = ModelConfig(
+        kind=mo.choice("kind", "lumped", MODEL_KINDS),
+        flexible_shafts=mo.names("flexible_shafts", ("intermediate",), count=(1, 3), options=SHAFT_NAMES),
+    )
+    if len(set(model.flexible_shafts)) != len(model.flexible_shafts):
+        raise ConfigError(f"model.flexible_shafts = {list(model.flexible_shafts)}: allowed each shaft once")
     mo.finish()
     has_dynamics = any(key in data for key in DYNAMICS_SECTIONS)
     driver = load = wear = solver = None
@@ -539,8 +714,8 @@ def parse_config(data: dict) -> GearboxConfig:
             ),
         )
         lt.finish()
-        shafts = []
-        for t in root.array_of_tables("shaft"):
+        shafts, shaft_tables = [], root.array_of_tables("shaft")
+        for t in shaft_tables:
             shaft = ShaftConfig(
                 name=t.choice("name", None, SHAFT_NAMES),
                 torsional_stiffness_nm_rad=t.number(
@@ -559,8 +734,12 @@ def parse_config(data: dict) -> GearboxConfig:
                     f"and length_mm (> 0); give neither for a massless shaft"
                 )
             shafts.append(shaft)
-            t.finish()
         _require_each("shaft", "name", [s.name for s in shafts], SHAFT_NAMES)
+        shafts = [_beam_keys(t, shaft) for t, shaft in zip(shaft_tables, shafts)]
+        if model.kind == "flexible":
+            for t, shaft in zip(shaft_tables, shafts):
+                if shaft.name in model.flexible_shafts:
+                    _check_beam_shaft(t.path, shaft, material)
         bearings = []
         for t in root.array_of_tables("bearing"):
             bearings.append(

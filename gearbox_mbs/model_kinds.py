@@ -59,9 +59,12 @@ class ModelKind:
     `end_of_step_accelerations`: whether the solver must store accelerations (outputs reads
     them); `accuracy_all_modes`: the step's accuracy bound applies to every mode (True) or to
     the modes the stored states resolve, below their Nyquist frequency (False: a stiff mode
-    above it only has to be stable, docs/model.md, "The rigid3d variant");
+    above it only has to be stable, docs/model.md, "The rigid3d variant"); `sparse_mass_matrix`:
+    the explicit solver factorizes the mass matrix with Exudyn's sparse solver (a beam's banded
+    mass matrix, configuration-dependent and so factorized at every stage: docs/exudyn_notes.md);
     `cost_per_step`, `cost_per_simulated_s`: its cost relative to lumped
-    (bench/bench_model_kinds.py), which orders a sweep's cases longest first."""
+    (bench/bench_model_kinds.py, bench/bench_flexible_cost.py), which orders a sweep's cases
+    longest first."""
 
     name: str
     build: Callable
@@ -71,6 +74,7 @@ class ModelKind:
     accuracy_all_modes: bool = True
     cost_per_step: float = 1.0
     cost_per_simulated_s: float = 1.0
+    sparse_mass_matrix: bool = False
 
 
 def _lumped_build(plant, output_period_s):
@@ -124,6 +128,24 @@ def _rigid3d_outputs(model):
     )
 
 
+def _flexible_build(plant, output_period_s):
+    from .gearbox_flexible import build_flexible_gearbox
+
+    return build_flexible_gearbox(plant, output_period_s)
+
+
+def _flexible_linearized(plant):
+    from .gearbox_flexible import linearized_system_matrix
+
+    return linearized_system_matrix(plant)
+
+
+def _flexible_outputs(model):
+    from .gearbox_flexible import flexible_outputs
+
+    return flexible_outputs(model)
+
+
 KINDS = {
     "lumped": ModelKind("lumped", _lumped_build, _lumped_linearized, _lumped_outputs),
     "rigid3d": ModelKind(
@@ -134,6 +156,19 @@ KINDS = {
         accuracy_all_modes=False,
         cost_per_step=2.5,
         cost_per_simulated_s=3.8,
+    ),
+    # The beam's element modes (60-700 kHz) set the RK4 stability limit; the accuracy bound
+    # applies to the modes the stored states resolve (docs/model.md, "The flexible variant").
+    "flexible": ModelKind(
+        "flexible",
+        _flexible_build,
+        _flexible_linearized,
+        _flexible_outputs,
+        end_of_step_accelerations=True,
+        accuracy_all_modes=False,
+        sparse_mass_matrix=True,
+        cost_per_step=25.0,
+        cost_per_simulated_s=95.0,
     ),
 }
 

@@ -235,6 +235,8 @@ def simulate(
     # Four mesh evaluations per step instead of five: the output accelerations are computed
     # afterwards from the stored states (output_accelerations), not once every step.
     ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
+    if kind.sparse_mass_matrix:
+        ss.linearSolverType = exu.LinearSolverType.EigenSparse
     ss.solution.file.write = False
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
@@ -258,10 +260,12 @@ def simulate(
         watch.failure = watch.explain("the solution became NaN or infinite")
     # The output starts EDGE_SAMPLES in at the earliest, past the decimation filter's start edge.
     window = (start - 0.25 / fs, start + duration + 0.25 / fs)
+    # The model's own plant: a variant may build from a changed one (the flexible kind's gears
+    # on beams carry no bearings at their centres), and the power balance must count what was built.
     if watch.failure is None:
-        result = _result(plant, out, fs, window, wall, limit, freqs)
+        result = _result(model.plant, out, fs, window, wall, limit, freqs)
     else:
-        result = _partial_result(plant, out, wall, window[0])
+        result = _partial_result(model.plant, out, wall, window[0])
     result.summary["time_step_s"] = h
     result.summary["operating"] = operating_summary(config)
     result.summary["model"] = {"kind": kind.name, "coordinates": int(model.mbs.systemData.GetODE2Coordinates().size)}

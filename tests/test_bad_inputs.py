@@ -105,6 +105,45 @@ def _operating(load_model=None, **keys):
         data["operating"] = dict(keys)
         if load_model is not None:
             data["load"]["model"] = load_model
+def _beam_steps(steps, diameters):
+    """Diameter steps on the intermediate shaft (diameters None: none given)."""
+
+    def edit(data):
+        data["shaft"][1]["step_positions_mm"] = steps
+        if diameters is not None:
+            data["shaft"][1]["section_diameters_mm"] = diameters
+
+    return edit
+
+
+def _massless_beam(data):
+    data["model"] = {"kind": "flexible", "flexible_shafts": ["input"]}
+    del data["shaft"][0]["diameter_mm"], data["shaft"][0]["length_mm"]
+
+
+def _flexible(flexible_shafts=None, **shaft_keys):
+    """[model] kind = "flexible" (with `flexible_shafts` when given) and the intermediate
+    shaft's keys set (None: deleted)."""
+
+    def edit(data):
+        data["model"] = {"kind": "flexible"}
+        if flexible_shafts is not None:
+            data["model"]["flexible_shafts"] = flexible_shafts
+        for key, value in shaft_keys.items():
+            if value is None:
+                del data["shaft"][1][key]
+            else:
+                data["shaft"][1][key] = value
+
+    return edit
+
+
+def _flexible_end(shaft, **keys):
+    """The input (index 0) or output shaft made a beam, with its keys set."""
+
+    def edit(data):
+        data["model"] = {"kind": "flexible", "flexible_shafts": [shaft]}
+        data["shaft"][("input", "intermediate", "output").index(shaft)].update(keys)
 
     return edit
 
@@ -157,6 +196,29 @@ CONFIG_CASES = [
     ("model-not-a-table", _set(("model",), "rigid3d"), "[model]"),
     ("shaft-stiffness-zero", _set(("shaft", 0, "torsional_stiffness_nm_rad"), 0.0), "shaft[0].torsional_stiffness"),
     ("shaft-damping-inf", _set(("shaft", 1, "torsional_damping_nms_rad"), INF), "shaft[1].torsional_damping"),
+    ("gear-positions-off-shaft", _set(("shaft", 1, "gear_positions_mm"), [85.0, 300.0]), "shaft[1].gear_positions_mm"),
+    ("gear-positions-count", _set(("shaft", 1, "gear_positions_mm"), [85.0]), "list of 2 values in [0, 250]"),
+    ("gear-positions-not-list", _set(("shaft", 1, "gear_positions_mm"), 85.0), "shaft[1].gear_positions_mm"),
+    ("bearing-positions-one", _set(("shaft", 1, "bearing_positions_mm"), [0.0]), "shaft[1].bearing_positions_mm"),
+    ("bearing-positions-nan", _set(("shaft", 1, "bearing_positions_mm"), [0.0, NAN]), "2 to 4 values"),
+    ("seat-bearings-other-shaft", _set(("shaft", 1, "seat_bearings"), ["gear2", "gear4"]), "shaft[1].seat_bearings"),
+    ("beam-elements-zero", _set(("shaft", 1, "elements"), 0), "shaft[1].elements"),
+    ("beam-elements-fraction", _set(("shaft", 1, "elements"), 12.5), "whole"),
+    ("diameter-steps-descending", _beam_steps([120.0, 60.0], [25.0, 30.0, 35.0]), "strictly ascending"),
+    ("diameter-steps-without-diameters", _beam_steps([120.0], None), "shaft[1].section_diameters_mm is missing"),
+    ("section-diameters-count", _beam_steps([120.0], [25.0]), "shaft[1].section_diameters_mm"),
+    ("section-diameter-zero", _beam_steps([120.0], [25.0, 0.0]), "(0, 2000]"),
+    ("beam-of-a-massless-shaft", _massless_beam, "shaft[0].diameter_mm and length_mm are missing"),
+    ("flexible-shaft-twice", _flexible(flexible_shafts=["output", "output"]), "allowed each shaft once"),
+    ("flexible-shaft-unknown", _flexible(flexible_shafts=["main"]), "model.flexible_shafts"),
+    ("coupling-off-shaft", _set(("shaft", 0, "coupling_position_mm"), -1.0), "shaft[0].coupling_position_mm"),
+    ("coupling-on-intermediate", _set(("shaft", 1, "coupling_position_mm"), 0.0), "shaft[1].coupling_position_mm"),
+    ("coupling-at-the-gear", _flexible_end("input", coupling_position_mm=150.0), "apart from the gear"),
+    # 60 mm x 150 mm from coupling to gear: G J / l = 6.72e5 N m/rad, below the 1e6 asked.
+    ("beam-softer-than-shaft", _flexible_end("input", torsional_stiffness_nm_rad=1e6), "allowed below 6.721e+05"),
+    ("flexible-too-few-elements", _flexible(elements=2), "shaft[1].elements = 2: allowed at least 3"),
+    ("flexible-gear-positions-missing", _flexible(gear_positions_mm=None), "shaft[1].gear_positions_mm is missing"),
+    ("flexible-gears-on-one-node", _flexible(gear_positions_mm=[100.0, 100.0]), "different positions"),
     ("driver-rotor-inertia-tiny", _set(("driver", "rotor_inertia_kg_m2"), 1e-30), "driver.rotor_inertia_kg_m2"),
     ("load-rotor-inertia-huge", _set(("load", "rotor_inertia_kg_m2"), 1e20), "load.rotor_inertia_kg_m2"),
     ("load-torque-huge", _set(("load", "torque_nm"), 1e12), "load.torque_nm"),
@@ -475,10 +537,7 @@ FLAG_CASES = [
     ("runup-model-unknown", RUNUP + ["--model", "beam"], "--model"),
     ("bifurcation-model-rigid3d", BIF + ["--model", "rigid3d"], "allowed lumped"),
     ("simulate-model-unknown", SIM + ["--model", "beam", "--duration", "0.01"], "--model"),
-    ("simulate-model-not-built", SIM + ["--model", "flexible", "--duration", "0.01"], "--model = 'flexible'"),
     ("sweep-model-unknown", SWEEP + ["--model", "rigid"], "--model"),
-    ("sweep-model-not-built", SWEEP + ["--model", "flexible"], "--model = 'flexible'"),
-    ("sweep-param-model-not-built", SWEEP + ["--param", "model.kind=flexible"], "model.kind = 'flexible'"),
     ("validate-model-unknown", VAL + ["--model", "3d", "--duration", "0.01"], "--model"),
     ("validate-model-rigid3d", VAL + ["--model", "rigid3d", "--duration", "0.01"], "allowed lumped"),
     ("bifurcation-parameter-unknown", BIF + ["--parameter", "wear"], "--parameter"),
