@@ -105,6 +105,10 @@ def _operating(load_model=None, **keys):
         data["operating"] = dict(keys)
         if load_model is not None:
             data["load"]["model"] = load_model
+
+    return edit
+
+
 def _beam_steps(steps, diameters):
     """Diameter steps on the intermediate shaft (diameters None: none given)."""
 
