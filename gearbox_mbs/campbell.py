@@ -35,13 +35,16 @@ class CampbellDiagram:
     """`speeds_rpm` (n,) input speeds; `frequencies_hz` (n, modes) undamped natural frequencies,
     ascending per speed, rigid-body mode excluded; `mesh_stiffness_n_m` (n, 2) the linearised
     stiffness of each stage; `driver_torque_nm` (n,) the input torque of each operating point;
-    `orders` {label: order of the input shaft}."""
+    `orders` {label: order of the input shaft}; `kind`, `coordinates`: the model kind
+    linearised and its number of coordinates."""
 
     speeds_rpm: np.ndarray
     frequencies_hz: np.ndarray
     mesh_stiffness_n_m: np.ndarray
     driver_torque_nm: np.ndarray
     orders: dict
+    kind: str = "lumped"
+    coordinates: int = 18
 
 
 def tangent_mesh_stiffness_n_m(mesh, relative_step=1e-4) -> float:
@@ -77,7 +80,7 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
     `progress`: a line on stderr every 2 s."""
     require_dynamics(config, "campbell")
     speeds = np.asarray(speeds_rpm, dtype=float)
-    freqs, stiff, torque = [], [], []
+    freqs, stiff, torque, coordinates = [], [], [], 18
     last = time.perf_counter()
     for i, rpm in enumerate(speeds.tolist()):
         if progress and time.perf_counter() - last > 2.0:
@@ -85,10 +88,40 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
             last = time.perf_counter()
         plant = gearbox_plant(config, severity, input_speed_rad_s=rpm * math.pi / 30)
         k = [tangent_mesh_stiffness_n_m(m) for m in plant.meshes]
-        freqs.append(ReferenceModel(plant).natural_frequencies_hz(k))
+        if config.model.kind == "lumped":
+            freqs.append(ReferenceModel(plant).natural_frequencies_hz(k))
+        else:
+            f, coordinates = variant_frequencies_hz(plant, k)
+            freqs.append(f)
         stiff.append(k)
         torque.append(plant.operating["driver_torque_nm"])
-    return CampbellDiagram(speeds, np.array(freqs), np.array(stiff), np.array(torque), shaft_and_mesh_orders(config))
+    orders = shaft_and_mesh_orders(config)
+    if config.model.kind != "lumped":
+        # A 3D kind has modes far above any order line (tilts, beam elements): keep those up to
+        # twice the highest order line at the top speed, the same number at every speed.
+        ceiling = 2.0 * max(orders.values()) * speeds[-1] / 60.0
+        n = max(1, int(np.count_nonzero(freqs[-1] <= ceiling)))
+        freqs = [f[:n] for f in freqs]
+    return CampbellDiagram(
+        speeds, np.array(freqs), np.array(stiff), np.array(torque), orders, config.model.kind, coordinates
+    )
+
+
+def variant_frequencies_hz(plant, mesh_stiffness_n_m):
+    """(frequencies, n): undamped natural frequencies (Hz, ascending, rigid-body modes below 0.1 Hz excluded) of
+    the 3D kind `plant.config.model.kind` (rigid3d or flexible), its meshes linearized at
+    `mesh_stiffness_n_m` (N/m, one per mesh): the eigenvalues of M^-1 K from Exudyn's
+    linearized system (gearbox_rigid3d / gearbox_flexible `linearized_matrices`). Gyroscopic
+    terms are left out with the damping: Exudyn's velocity matrix holds both (docs/model.md,
+    "Campbell diagram of the 3D kinds")."""
+    if plant.config.model.kind == "flexible":
+        from .gearbox_flexible import linearized_matrices
+    else:
+        from .gearbox_rigid3d import linearized_matrices
+    m, k, _ = linearized_matrices(plant, mesh_stiffness_n_m=list(mesh_stiffness_n_m))
+    omega2 = np.linalg.eigvals(np.linalg.solve(m, k)).real
+    f = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * math.pi)
+    return np.sort(f[f > 0.1]), len(m)
 
 
 def order_crossings(speeds_rpm, frequencies_hz, orders) -> list:
@@ -147,7 +180,11 @@ def campbell_summary(diagram: CampbellDiagram, crossings: list) -> dict:
     """summary.json of the campbell command (README, `gearbox-mbs campbell`)."""
     return {
         "status": "ok",
-        "model": {"kind": "lumped", "coordinates": 18, "linearisation": "tangent mesh stiffness, undamped"},
+        "model": {
+            "kind": diagram.kind,
+            "coordinates": diagram.coordinates,
+            "linearisation": "tangent mesh stiffness, undamped",
+        },
         "speeds_rpm": diagram.speeds_rpm.tolist(),
         "natural_frequencies_hz": diagram.frequencies_hz.tolist(),
         "mesh_stiffness_n_m": {

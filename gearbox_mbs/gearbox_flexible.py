@@ -436,17 +436,19 @@ def beam_energy_terms(model: FlexibleGearbox, t, rotor_angles):
     return kinetic, stored, loss
 
 
-def linearized_matrices(plant: GearboxPlant):
+def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     """(M, K, C) (n x n, SI) of the flexible gearbox linearized at its initial state, each mesh
-    at its table's largest stiffness: as gearbox_rigid3d.linearized_matrices, on this build."""
+    at its table's largest stiffness or at `mesh_stiffness_n_m` (one per mesh, N/m): as
+    gearbox_rigid3d.linearized_matrices, on this build."""
     from exudyn.solver import ComputeLinearizedSystem
 
     from .gearbox_rigid3d import te_gradients
 
     support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
     m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
-    for mesh, g in zip(plant.meshes, te_gradients(support)):
-        k = k + mesh.stage_mesh.table.loaded_stiffness_n_m.max() * np.outer(g, g)
+    stiffness = mesh_stiffness_n_m or [mesh.stage_mesh.table.loaded_stiffness_n_m.max() for mesh in plant.meshes]
+    for mesh, g, k_mesh in zip(plant.meshes, te_gradients(support), stiffness):
+        k = k + k_mesh * np.outer(g, g)
         c = c + mesh.force.damping_ns_m * np.outer(g, g)
     return m, k, c
 

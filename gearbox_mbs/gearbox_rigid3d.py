@@ -477,18 +477,20 @@ def _te(model, mesh, q):
     return float(mesh.kinematics.transmission_error(coords))
 
 
-def linearized_matrices(plant: GearboxPlant):
+def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     """(M, K, C) (n x n, SI) of the rigid3d gearbox linearized at its initial state, each mesh
     at its table's largest stiffness (what the RK4 step is taken against, as for the lumped
     model): Exudyn's ComputeLinearizedSystem of the system without meshes (bodies, bearings,
     shafts, the motor's and load's slopes), plus k_max g g^T and c g g^T per mesh, g its TE
-    gradient through the adapter (`te_gradients`)."""
+    gradient through the adapter (`te_gradients`). `mesh_stiffness_n_m` (one per mesh, N/m)
+    replaces k_max (the Campbell diagram linearizes at the mean tangent stiffness)."""
     from exudyn.solver import ComputeLinearizedSystem
 
     support = build_rigid3d_gearbox(plant, None, meshes=False)
     m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
-    for mesh, g in zip(plant.meshes, te_gradients(support)):
-        k = k + mesh.stage_mesh.table.loaded_stiffness_n_m.max() * np.outer(g, g)
+    stiffness = mesh_stiffness_n_m or [mesh.stage_mesh.table.loaded_stiffness_n_m.max() for mesh in plant.meshes]
+    for mesh, g, k_mesh in zip(plant.meshes, te_gradients(support), stiffness):
+        k = k + k_mesh * np.outer(g, g)
         c = c + mesh.force.damping_ns_m * np.outer(g, g)
     return m, k, c
 

@@ -109,3 +109,18 @@ def test_campbell_crossing_matches_the_resonance_of_a_slow_run_up(tmp_path):
     assert peaks, summary["runup"]["resonances"]
     assert peaks[0]["speed_rpm"] == pytest.approx(crossing["speed_rpm"], rel=0.02)
     assert peaks[0]["frequency_hz"] == pytest.approx(crossing["frequency_hz"], rel=0.02)
+
+
+def test_rigid3d_campbell_holds_the_lumped_modes():
+    """The rigid3d kind adds the gears' tilts to the lumped coordinates; with the preset's tilt
+    bearings (stiff against the mesh's overturning moment) every lumped mode below 3.5 kHz
+    reappears within 1 %, and the diagram names the kind (docs/checks.md, "Campbell diagram of
+    the 3D kinds"). 1 %: the tilt compliance shifts the mesh modes by about 0.2 % here."""
+    speeds = [150.0, 300.0]
+    lumped = campbell_diagram(load_config(None, None), speeds)
+    rigid = campbell_diagram(load_config(None, None, {"model.kind": "rigid3d"}), speeds)
+    assert (rigid.kind, rigid.coordinates) == ("rigid3d", 26)
+    assert rigid.frequencies_hz.shape[1] > lumped.frequencies_hz.shape[1] - 1
+    for row_l, row_r in zip(lumped.frequencies_hz, rigid.frequencies_hz):
+        for f in row_l[row_l < 3500.0]:
+            assert np.min(np.abs(row_r - f)) / f < 0.01, f

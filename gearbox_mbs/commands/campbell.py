@@ -7,7 +7,7 @@ import sys
 
 from ..config import load_config
 from ..output_dirs import prepare_output_dir
-from .arguments import config_args, severity
+from .arguments import checked_model_kind, config_args, model_args, model_override, severity
 from .simulate import WEAR_MODELS
 
 SPEED_RANGE = (0.1, 2.0, 39)  # default --speeds-rpm: fractions of the driver's synchronous speed, count
@@ -22,6 +22,7 @@ def add_parser(sub):
         help=f"input speeds (rpm): N evenly spaced from START to STOP, 0 < START < STOP <= 1e5, N in [2, 1000] "
         f"(default {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the driver's synchronous speed, {SPEED_RANGE[2]} speeds)",
     )
+    model_args(p)
     p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
     p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
     p.add_argument(
@@ -42,7 +43,8 @@ def run(args) -> int:
         over["wear.model"] = args.wear_model
     if args.severity is not None:
         over["wear.severity"] = args.severity
-    config = load_config(args.config, args.preset, over)
+    config = load_config(args.config, args.preset, over | model_override(args))
+    checked_model_kind(config, args)
     if args.speeds_rpm is not None:
         speeds = speed_grid(args.speeds_rpm)
     else:
