@@ -299,8 +299,6 @@ def study(sweep_dir, rows):
     }
 
 
-
-
 def claim4(st):
     """Claim 4's three verdicts from the sideband and harmonic verdicts of a study."""
     sb, harm = st["sidebands"], st["harmonics"]
