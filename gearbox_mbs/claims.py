@@ -338,3 +338,24 @@ def claim4(st):
         "more_consistent": "yes" if np.isfinite(rho_dyn) and rho_dyn > h_rho else "no",
         "2fm1_upper_most_sensitive": "yes" if best and best.startswith("2fm1+") else "no",
     }
+
+
+def claim2(harm):
+    """Claim 2 from the harmonic verdicts `harm` {label: harmonic_verdict(...)}: (the labels
+    that rise, the verdict): borne out when all six rise."""
+    rises = [k for k in HARMONICS if harm[k]["verdict"].startswith("rises")]
+    if rises == list(HARMONICS):
+        return rises, "borne out"
+    return rises, "borne out for " + (", ".join(rises) if rises else "no harmonic") + " only"
+
+
+def claim3(harm):
+    """Claim 3 per harmonic: {label: 'borne out' | 'not borne out'}; 2fm1 and 3fm1 must rise
+    almost linearly, the fm2 harmonics must have no monotonic trend (steady or fluctuating)."""
+    out = {
+        k: "borne out" if harm[k]["verdict"] == "rises almost linearly" else "not borne out" for k in ("2fm1", "3fm1")
+    }
+    for k in ("1fm2", "2fm2", "3fm2"):
+        flat = harm[k]["verdict"].startswith(("steady", "fluctuates"))
+        out[k] = "borne out" if flat else "not borne out"
+    return out

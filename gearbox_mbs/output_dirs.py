@@ -32,12 +32,29 @@ KINDS = ("run", "sweep", "case", "figures")
 PNG_TEXT_KEY = "gearbox-mbs"  # tEXt chunk key that marks a PNG this program wrote
 # What a run (or case) and a sweep folder hold when this program wrote them (run_files, sweep):
 # a folder with anything else in it is not replaced whole, so a file a user added survives.
-RUN_FILES = frozenset(
-    {MARKER_NAME, "config.toml", "result.npz", "summary.json", "summary.json.tmp", "time_signals.png", "spectrum.png"}
-)
-SWEEP_FILES = frozenset(
-    {MARKER_NAME, "sweep.csv", "sweep.csv.tmp", "sweep.png", "sweep_manifest.json", "sweep_manifest.json.tmp"}
-)
+REPORT_FILES = frozenset({"report.html", "report.html.tmp"})
+RUN_FILES = REPORT_FILES | {
+    MARKER_NAME,
+    "config.toml",
+    "result.npz",
+    "summary.json",
+    "summary.json.tmp",
+    "time_signals.png",
+    "spectrum.png",
+}
+SWEEP_FILES = REPORT_FILES | {
+    MARKER_NAME,
+    "sweep.csv",
+    "sweep.csv.tmp",
+    "sweep.png",
+    "sweep.png.tmp",
+    "sweep_spectra.png",
+    "sweep_spectra.png.tmp",
+    "sweep_bands.png",
+    "sweep_bands.png.tmp",
+    "sweep_manifest.json",
+    "sweep_manifest.json.tmp",
+}
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<what>tmp|old)-(?P<pid>\d+)-[0-9A-Za-z_]+$")
 
 

@@ -30,6 +30,17 @@ def png_bytes(fig, dpi=DPI) -> bytes:
     return buf.getvalue()
 
 
+def set_margins(fig, left=0.9, right=0.3, top=0.5, bottom=0.6, wspace=0.3, hspace=0.6):
+    """Place the subplots of `fig` with fixed margins in inches (left, right, top, bottom) and
+    gaps (wspace, hspace as fractions of an axes' width and height). In place of tight_layout,
+    which draws the whole figure once more to measure its labels: half the cost of a figure
+    of many panels, for a regular grid whose labels are of known size."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(
+        left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h, wspace=wspace, hspace=hspace
+    )
+
+
 def case_title(summary) -> str:
     """The case of a run in words, from its summary.json (dict): wear model, severity, worn gear."""
     w = summary.get("wear") or {}
@@ -74,7 +85,7 @@ def plot_time_signals(result, path=None):
     ax2.set_ylabel("load speed (rpm)", color="C1")
     axes[2].set_xlabel("time (s)")
     axes[0].set_title("Time signals of every sensor, last 0.1 s: " + case_title(result.summary))
-    fig.tight_layout()
+    set_margins(fig, right=0.9, hspace=0.12)
     if path is not None:
         fig.savefig(path, dpi=DPI)
     return fig
@@ -182,7 +193,7 @@ def plot_spectrum(result, path=None):
         ax_sg.set_title(f"{sensor}: spectrogram; {case}", fontsize=9)
         bar = fig.colorbar(image, ax=ax_sg)
         bar.set_label("amplitude (dB re 1 m/s$^2$)")
-    fig.tight_layout()
+    set_margins(fig, right=0.2, wspace=0.18, hspace=0.42, top=0.35)
     if path is not None:
         fig.savefig(path, dpi=DPI)
     return fig

@@ -1,4 +1,4 @@
-"""Run directories on disk: config.toml, result.npz, summary.json and the figures.
+"""Run directories on disk: config.toml, result.npz, summary.json, the figures and report.html.
 
 A run is written into a temporary sibling directory and renamed into place at the end, so an
 interrupted run never leaves a directory that looks complete; an earlier run at the same place
@@ -60,11 +60,13 @@ def write_run_directory(out_dir, result, config_data: dict, figures=True, kind="
         arrays.update(result.signals)
         np.savez_compressed(tmp / "result.npz", **arrays)
         write_json(tmp / "summary.json", result.summary)
-        if figures and len(result.t) > 16:
-            from .plots import plot_spectrum, plot_time_signals
+        from .reports import run_figures, write_run_report
 
-            plot_time_signals(result, tmp / "time_signals.png")
-            plot_spectrum(result, tmp / "spectrum.png")
+        pngs = run_figures(result) if figures else {}
+        for name, png in pngs.items():
+            (tmp / name).write_bytes(png)
+        config_text = (tmp / "config.toml").read_text()
+        write_run_report(tmp, result, config_text, pngs, name=out.name)
         commit_dir(tmp, out, flag, kind)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

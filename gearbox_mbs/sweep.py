@@ -457,11 +457,11 @@ def run_sweep(
         write_sweep_csv(target / "sweep.csv", table.values(), extra)
         rows = sorted(table.values(), key=lambda r: r["case"])
         try:
-            from .sweep_plots import plot_sweep
+            from .reports import write_sweep_outputs
 
-            plot_sweep(rows, target / "sweep.png", x_key="severity")
+            write_sweep_outputs(target, name=out.name)
         except Exception as e:  # the table is the result; a figure that fails must not lose it
-            print(f"sweep: figure not drawn ({e})", file=sys.stderr)
+            print(f"sweep: figures or report.html not written ({type(e).__name__}: {e})", file=sys.stderr)
         if replacing:
             commit_dir(target, out, "--out", "sweep")
     except BaseException:

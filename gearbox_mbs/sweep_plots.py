@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from .plots import set_margins
+
 MARKERS = "osD^v<>ph*"
 INDICATOR_LABELS = {
     "rms": "RMS (m/s$^2$)",
@@ -56,6 +58,14 @@ def reference_name(rows, x_key="severity"):
     return f"first case ({x_key} {rows[0][x_key]})" if rows else "first case"
 
 
+def series_label(key):
+    """Legend label of a sweep.csv column: 'amp_2fm1+fr2' -> '2fm1+fr2', 'stage1_rms' -> 'rms',
+    'friction_loss_w' -> 'friction loss'."""
+    if key.endswith("_w"):
+        return key.removesuffix("_w").replace("_", " ")
+    return key.removeprefix("amp_").removeprefix("stage1_")
+
+
 def trend_panel(ax, x, series, ylabel, title, reference=None):
     """Draw `series` (list of (label, (n,) array)) against `x` ((n,) array) on `ax`, each in its
     own colour and marker, with a dashed line of the same colour at its first value (the
@@ -90,13 +100,13 @@ def plot_feature_panels(rows, panels, title, x_key="severity", ncols=None, path=
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False).ravel())
     ref = reference_name(rows, x_key)
     for ax, (panel_title, ylabel, keys) in zip(axes, panels):
-        series = [(k.replace("amp_", "").replace("stage1_", ""), _series(rows, k)) for k in keys]
+        series = [(series_label(k), _series(rows, k)) for k in keys]
         trend_panel(ax, x, series, ylabel, panel_title, ref)
         ax.set_xlabel(x_label(x_key))
     for ax in axes[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(title)
-    fig.tight_layout()
+    set_margins(fig, top=0.75, hspace=0.5, wspace=0.32)
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig
@@ -157,7 +167,6 @@ def plot_sweep(rows, path=None, x_key="severity", sensors=None, stage_shafts=Non
         series.append((label, 100 * (y / y[0] - 1)))
     trend_panel(ax, x, series, "change from the first case (%)", "driving machine (input power, torque, speed)")
     ax.set_xlabel(x_label(x_key))
-    fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from . import analysis
 from .plant import TOPOLOGY
+from .plots import set_margins
 
 # Levels below this are shown at it: the spectra's numerical floor (dB re 1 m/s^2) lies below.
 FLOOR_DB = -160.0
@@ -123,7 +124,7 @@ def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
         ax_map.set_ylabel("wear severity (-), one row per case")
         ax_map.set_title(f"{sensor}: severity x frequency map of the level; {name}", fontsize=9)
         fig.colorbar(image, ax=ax_map).set_label("amplitude (dB re 1 m/s$^2$)")
-    fig.tight_layout()
+    set_margins(fig, right=0.2, top=0.35, wspace=0.2, hspace=0.35)
     return fig
 
 
@@ -193,5 +194,5 @@ def plot_mesh_bands(runs, harmonics=(1, 2, 3), name="sweep"):
             ax.set_title(f"{sensor}: band around {n}fm{stage} = {centre:.1f} Hz; {name}", fontsize=9)
             ax.legend(fontsize=6, loc="lower left")
             ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
+    set_margins(fig, top=0.35, right=0.2, wspace=0.25, hspace=0.35)
     return fig

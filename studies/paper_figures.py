@@ -31,6 +31,8 @@ from gearbox_mbs.claims import (
     HARMONICS,
     R2_LINEAR,
     SPEARMAN_TREND,
+    claim2,
+    claim3,
     claim4,
     parse_label,
     stage_sensor,
@@ -283,7 +285,8 @@ def _harmonic_line(k, v, x):
 
 def _harmonics_lines(st):
     x, harm = st["severity"], st["harmonics"]
-    rises = [k for k, v in harm.items() if v["verdict"].startswith("rises")]
+    rises, verdict2 = claim2(harm)
+    verdict3 = claim3(harm)
     out = [
         "## 2. Spectral peaks at the mesh frequencies rise with severity",
         "",
@@ -296,30 +299,23 @@ def _harmonics_lines(st):
     out += [_harmonic_line(k, harm[k], x) for k in HARMONICS]
     out += [
         "",
-        f"- Verdict: rises for {', '.join(rises) or 'none'}; **"
-        + (
-            "borne out"
-            if rises == list(HARMONICS)
-            else "borne out for " + (", ".join(rises) if rises else "no harmonic") + " only"
-        )
-        + "**.",
+        f"- Verdict: rises for {', '.join(rises) or 'none'}; **{verdict2}**.",
         "",
         "![spectra](fig9_spectra_vs_severity.png)",
         "",
     ]
     out += ["## 3. 2nd and 3rd harmonics of fm1 rise almost linearly; fm2 fluctuates slightly", ""]
     for k in ("2fm1", "3fm1"):
-        ok = harm[k]["verdict"] == "rises almost linearly"
         out.append(
             f"- {k}: {harm[k]['verdict']} ({_db(harm[k]['db'][-1])}, R^2 {_fmt(harm[k]['trend']['r2'])}): "
-            f"**{'borne out' if ok else 'not borne out'}**"
+            f"**{verdict3[k]}**"
         )
     for k in ("1fm2", "2fm2", "3fm2"):
-        ok = harm[k]["verdict"].startswith("steady") or harm[k]["verdict"].startswith("fluctuates")
+        ok = verdict3[k] == "borne out"
         spread = np.nanmax(np.abs(harm[k]["db"]))
         out.append(
             f"- {k}: {harm[k]['verdict']}, largest departure from healthy {spread:.2f} dB: "
-            f"**{'borne out' if ok else 'not borne out'}** (it " + ("has no monotonic trend" if ok else "trends") + ")"
+            f"**{verdict3[k]}** (it " + ("has no monotonic trend" if ok else "trends") + ")"
         )
     out += [
         f"- (rule: almost linear = rises with linear-fit R^2 >= {R2_LINEAR:g}; fm2 fluctuates = no monotonic "

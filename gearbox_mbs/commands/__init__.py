@@ -12,10 +12,10 @@ import warnings
 
 from ..config import require_dynamics_sections
 from ..errors import ConfigError, SimulationFailed
-from . import mesh, simulate, sweep, validate
+from . import mesh, report, simulate, sweep, validate
 from .arguments import Parser
 
-COMMANDS = {"mesh": mesh, "simulate": simulate, "validate": validate, "sweep": sweep}
+COMMANDS = {"mesh": mesh, "simulate": simulate, "validate": validate, "sweep": sweep, "report": report}
 
 
 def build_parser():
@@ -41,7 +41,7 @@ def main(argv=None):
 def _main(argv):
     try:
         args = build_parser().parse_args(argv)
-        if args.command != "mesh":
+        if args.command not in ("mesh", "report"):
             # Before any work or output: a mesh-only config cannot be run.
             require_dynamics_sections(args.config, args.preset, args.command)
         return COMMANDS[args.command].run(args)
