@@ -4,9 +4,11 @@
                                     [--severities S,S,...] [--duration T] [--jobs N]
 
 Runs the default wear sweep on a preset (or reads an existing one with --sweep), then writes into
---out: fig8_driver_vs_severity.png, fig9_spectra_vs_severity.png, fig10_harmonics_vs_severity.png,
-fig11_sidebands_vs_severity.png, fig4_5_6_mesh_over_revolution.png and REPORT.md. With --compare,
-REPORT.md gains a section on where the answers of the two sweeps differ.
+--out: fig8_driver_vs_severity.png, fig9_spectra_vs_severity.png (waterfall), fig9_mesh_bands_vs_severity.png
+(each mesh harmonic zoomed, sidebands named), fig10_harmonics_vs_severity.png, fig11_sidebands_vs_severity.png,
+fig4_5_6_mesh_over_revolution.png, REPORT.md and report.html (the same verdicts, figures embedded, the
+sweep table and configuration). With --compare, REPORT.md gains a section on where the answers of the
+two sweeps differ.
 
 Every figure in REPORT.md is recomputed from the cases' run directories (result.npz,
 summary.json, config.toml), so it holds for whatever model the sweep ran (friction law, wear
@@ -24,7 +26,6 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from gearbox_mbs import analysis
 from gearbox_mbs.claims import (
     CHANGE_DB,
     CLAIM1_PERCENT_PER_TENTH,
@@ -48,8 +49,27 @@ from gearbox_mbs.output_dirs import (
     write_marker,
 )
 from gearbox_mbs.plant import TOPOLOGY
+from gearbox_mbs.plots import png_bytes
+from gearbox_mbs.report_html import REPORT_NAME, write_atomic, write_html, written_here
+from gearbox_mbs.reports import sweep_report_html
+from gearbox_mbs.results import load_sweep
 from gearbox_mbs.sweep import read_sweep_csv, run_sweep
-from gearbox_mbs.sweep_plots import _series, log_scale_if_decades, ok_rows
+from gearbox_mbs.sweep_plots import AMPLITUDE_LABEL, _series, ok_rows, plot_feature_panels
+from gearbox_mbs.sweep_spectra_plots import plot_mesh_bands, plot_spectra_waterfall
+
+CAPTIONS = {
+    "fig8_driver_vs_severity.png": "Driver torque, speed and power against wear severity (paper Fig. 8).",
+    "fig9_spectra_vs_severity.png": "Spectra of the stage sensors against wear severity: offset lines and the "
+    "severity x frequency map, dB re 1 m/s^2 (paper Fig. 9).",
+    "fig9_mesh_bands_vs_severity.png": "Every mesh harmonic zoomed, each case a line, the sidebands n fm +- j fr "
+    "marked and named at their expected frequencies.",
+    "fig10_harmonics_vs_severity.png": "Mesh harmonic amplitudes against wear severity, the healthy level dotted "
+    "(paper Fig. 10).",
+    "fig11_sidebands_vs_severity.png": "Sidebands of the fm1 harmonics at the stage-1 shaft rates (paper Figs. 11-12).",
+    "fig4_5_6_mesh_over_revolution.png": "Mesh stiffness, dynamic normal force and friction torque over one "
+    "revolution of the worn gear (paper Figs. 4-6).",
+}
+
 
 # ---------------------------------------------------------------------------------------------
 # Figures
@@ -77,62 +97,52 @@ def fig_driver(rows, path=None):
     return fig
 
 
-def fig_spectra(cases, path=None):
-    """Stage-1 sensor spectra of every case up to 3.3 fm2 (or Nyquist), mesh harmonics marked."""
-    fig = Figure(figsize=(11, 5))
-    ax = fig.subplots()
-    s0 = cases[0]["summary"]
-    fm1, fm2 = s0["mesh_frequency_hz"]["stage1"], s0["mesh_frequency_hz"]["stage2"]
-    sensor = stage_sensor(s0, 1)
-    for c in cases:
-        data = np.load(c["dir"] / "result.npz")
-        fs = c["summary"]["sample_rate_hz"]
-        f, a = analysis.amplitude_spectrum(data[sensor], fs)
-        band = f <= min(3.3 * fm2, fs / 2)
-        ax.semilogy(f[band], np.maximum(a[band], 1e-7), lw=0.6, label=f"severity {c['severity']:g}")
-    ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel(f"{sensor} amplitude (m/s$^2$)")
-    ax.set_title(f"Stage-1 sensor spectra as wear progresses (paper Fig. 9); fm1 = {fm1:.1f} Hz, fm2 = {fm2:.1f} Hz")
-    for n in (1, 2, 3):
-        ax.axvline(n * fm1, color="C3", lw=0.5, ls=":")
-        ax.axvline(n * fm2, color="C2", lw=0.5, ls=":")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
+def fig_spectra(runs, path=None):
+    """Paper Fig. 9 as a waterfall: each stage sensor's spectra against severity as offset lines
+    and as a severity x frequency map in dB (gearbox_mbs.sweep_spectra_plots). runs: the
+    finished cases (gearbox_mbs.results.SweepData.ok_runs())."""
+    fig = plot_spectra_waterfall(runs, name="paper Fig. 9")
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig
 
 
-def fig_lines(rows, keys, title, path=None):
-    """The sweep.csv columns `keys` (amplitudes, m/s^2) against severity."""
-    x = _series(rows, "severity")
-    fig = Figure(figsize=(8, 5))
-    ax = fig.subplots()
-    markers = "osD^v<>ph*"
-    values = []
-    for i, key in enumerate(keys):
-        y = _series(rows, key)
-        values.append(y)
-        # Colour and marker both vary, so no two series look alike past ten colours.
-        ax.plot(
-            x,
-            y,
-            marker=markers[i % len(markers)],
-            color=f"C{i % 10}",
-            ls="-" if i < 10 else "--",
-            label=key.replace("amp_", ""),
+def fig_bands(runs, path=None):
+    """Each mesh harmonic zoomed with its sidebands marked where the kinematics puts them
+    (paper Figs. 9-12 in detail)."""
+    fig = plot_mesh_bands(runs, name="paper Figs. 9-12")
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+def fig_trends(rows, panels, title, path=None):
+    """Small multiples of sweep.csv columns against severity: panels a list of (title, y label,
+    columns); each series in its own colour and marker, the healthy level dotted."""
+    fig = plot_feature_panels(rows, panels, title)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+def harmonic_panels(sensors):
+    """Panels of paper Fig. 10: the mesh harmonics of each stage; sensors {stage: sensor name}."""
+    return [
+        (f"stage-{s} mesh harmonics, {sensors[s]}", AMPLITUDE_LABEL, [f"amp_{n}fm{s}" for n in (1, 2, 3)])
+        for s in (1, 2)
+    ]
+
+
+def sideband_panels(sensors):
+    """Panels of paper Figs. 11-12: the sidebands of each fm1 harmonic at the stage-1 shaft rates."""
+    return [
+        (
+            f"sidebands of {n}fm1, {sensors[1]}",
+            AMPLITUDE_LABEL,
+            [f"amp_{n}fm1{sg}fr{k}" for k in TOPOLOGY.stage_shafts[1] for sg in "+-"],
         )
-    log_scale_if_decades(ax, values)
-    ax.set_xlabel("wear severity (-)")
-    ax.set_ylabel("amplitude (m/s$^2$)")
-    ax.set_title(title)
-    ax.legend(fontsize=8, ncol=2)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-    return fig
+        for n in (1, 2, 3)
+    ]
 
 
 def fig_revolution(path, cases, severities=(0.0, 0.05, 0.1, 0.2)):
@@ -418,6 +428,8 @@ def _sidebands_lines(st):
         "",
         "![sidebands](fig11_sidebands_vs_severity.png)",
         "",
+        "![bands](fig9_mesh_bands_vs_severity.png)",
+        "",
     ]
     return out
 
@@ -545,6 +557,8 @@ def main(argv=None):
         # --out (and the sweep folder in it) are checked before the sweep runs; --out holds
         # the marker of a figures folder, so a later run may write over its own figures.
         state = prepare_output_dir("--out", out, "figures")
+        if (out / REPORT_NAME).exists() and not written_here(out / REPORT_NAME):
+            raise ConfigError(f"--out {out}: its {REPORT_NAME} was not written by gearbox-mbs; move it away first")
         if args.sweep:
             sweep_dir = Path(args.sweep)
             rows = _sweep_rows(sweep_dir, "--sweep")
@@ -571,23 +585,31 @@ def main(argv=None):
         return 1
     st = study(sweep_dir, rows)
     other = study(Path(args.compare), compare_rows) if compare_rows else None
-    fig_driver(rows, out / "fig8_driver_vs_severity.png")
-    fig_spectra(st["cases"], out / "fig9_spectra_vs_severity.png")
-    fig_lines(
-        rows,
-        [f"amp_{k}" for k in HARMONICS],
-        "Mesh harmonic amplitudes against wear severity (paper Fig. 10)",
-        out / "fig10_harmonics_vs_severity.png",
-    )
-    fig_lines(
-        rows,
-        [f"amp_{n}fm1{sg}fr{k}" for n in (1, 2, 3) for sg in "+-" for k in TOPOLOGY.stage_shafts[1]],
-        "Sidebands of the fm1 harmonics at the stage-1 shaft rates (paper Figs. 11-12)",
-        out / "fig11_sidebands_vs_severity.png",
-    )
-    fig_revolution(out / "fig4_5_6_mesh_over_revolution.png", st["cases"])
+    runs = load_sweep(sweep_dir).ok_runs()
+    sensors = {s: stage_sensor(st["cases"][0]["summary"], s) for s in (1, 2)}
+    figures = {
+        "fig8_driver_vs_severity.png": fig_driver(rows),
+        "fig9_spectra_vs_severity.png": fig_spectra(runs),
+        "fig9_mesh_bands_vs_severity.png": fig_bands(runs),
+        "fig10_harmonics_vs_severity.png": fig_trends(
+            rows, harmonic_panels(sensors), "Mesh harmonic amplitudes against wear severity (paper Fig. 10)"
+        ),
+        "fig11_sidebands_vs_severity.png": fig_trends(
+            rows,
+            sideband_panels(sensors),
+            "Sidebands of the fm1 harmonics at the stage-1 shaft rates (paper Figs. 11-12)",
+        ),
+        "fig4_5_6_mesh_over_revolution.png": fig_revolution(None, st["cases"]),
+    }
+    pngs = {name: png_bytes(fig) for name, fig in figures.items()}
+    for name, png in pngs.items():
+        write_atomic(out / name, png)
     report(st, out, other, args.compare)
-    print(f"{out}/REPORT.md and figures written")
+    html_text = sweep_report_html(
+        load_sweep(sweep_dir), pngs, st, title=f"Paper figures from sweep {sweep_dir}", captions=CAPTIONS
+    )
+    write_html(out / REPORT_NAME, html_text)
+    print(f"{out}/REPORT.md, {out}/{REPORT_NAME} and figures written")
     return 0
 
 
