@@ -84,8 +84,11 @@ def plot_time_signals(result, path=None):
     axes[2].set_ylabel("driver speed (rpm)")
     ax2.set_ylabel("load speed (rpm)", color="C1")
     axes[2].set_xlabel("time (s)")
-    axes[0].set_title("Time signals of every sensor, last 0.1 s: " + case_title(result.summary))
-    set_margins(fig, right=0.9, hspace=0.12)
+    axes[0].set_title("accelerations of every acceleration sensor", fontsize=9)
+    axes[1].set_title("transmission error of each stage", fontsize=9)
+    axes[2].set_title("shaft speeds", fontsize=9)
+    fig.suptitle("Time signals, last 0.1 s: " + case_title(result.summary))
+    set_margins(fig, right=0.9, top=0.6, hspace=0.3)
     if path is not None:
         fig.savefig(path, dpi=DPI)
     return fig

@@ -270,7 +270,7 @@ def sweep_study(sweep: SweepData):
     if swept_keys(sweep.rows):
         return None, "the sweep varies other keys than the wear severity, so no trend with severity is judged"
     if len(ok) < 3 or len({float(r["severity"]) for r in ok}) < len(ok):
-        return None, f"{len(ok)} finished cases at distinct severities; the verdicts need at least 3"
+        return None, f"{len(ok)} finished case(s) at distinct severities; the verdicts need at least 3"
     return claims.study(sweep.path, ok), None
 
 

@@ -1,0 +1,358 @@
+"""report.html of runs and sweeps, and the figures in it (docs/checks.md, "Figures and
+report.html"): parsed with html.parser, every figure a PNG data URI, nothing remote, one table row
+per case, the verdicts with the designed numbers; the figures checked for units, distinct legend
+entries and titles naming the sensor and the case. The folders come from tests/synthetic_runs.py
+(known spectra, the program's own writers), one run from a real short simulation."""
+
+import base64
+import csv
+import json
+import math
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_runner import run_cli
+from figure_checks import figure_problems
+from synthetic_runs import (
+    FAILED_ERROR,
+    FS_HZ,
+    HOUSING,
+    amplitude_2fm1,
+    synthetic_result,
+    write_synthetic_run,
+    write_synthetic_sweep,
+)
+
+from gearbox_mbs import commands
+from gearbox_mbs.plant import TOPOLOGY
+from gearbox_mbs.plots import case_title, plot_spectrum, plot_time_signals, spectrogram_db
+from gearbox_mbs.report_html import written_here
+from gearbox_mbs.reports import write_sweep_outputs
+from gearbox_mbs.results import load_run, load_sweep
+from gearbox_mbs.sweep_plots import plot_sweep
+from gearbox_mbs.sweep_spectra_plots import plot_mesh_bands, plot_spectra_waterfall, sideband_marks
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+SEVERITIES = (0.0, 0.05, 0.1, 0.2)
+
+
+class Page(HTMLParser):
+    """What the tests read from a page: tags, attributes, text, table rows, verdicts."""
+
+    def __init__(self, text):
+        super().__init__()
+        self.tags, self.attrs, self.text, self.imgs = [], [], [], []
+        self.table_rows = {}  # table id -> number of <tr> in its <tbody>
+        self.verdicts = []
+        self._table, self._in_body, self._verdict = None, False, False
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        a = dict(attrs)
+        self.attrs += [(tag, k, v or "") for k, v in attrs]
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        elif tag == "table":
+            self._table = a.get("id")
+            self.table_rows.setdefault(self._table, 0)
+        elif tag == "tbody":
+            self._in_body = True
+        elif tag == "tr" and self._in_body:
+            self.table_rows[self._table] += 1
+        elif tag == "span" and a.get("class") == "verdict":
+            self._verdict = True
+
+    def handle_endtag(self, tag):
+        if tag == "tbody":
+            self._in_body = False
+        elif tag == "table":
+            self._table = None
+        elif tag == "span":
+            self._verdict = False
+
+    def handle_data(self, data):
+        self.text.append(data)
+        if self._verdict:
+            self.verdicts.append(data)
+
+    @property
+    def all_text(self):
+        return " ".join(self.text)
+
+
+def _page(path):
+    return Page(Path(path).read_text(encoding="utf-8"))
+
+
+def _assert_self_contained(page):
+    """Every image a PNG data URI; no script, stylesheet link, frame or object; no remote
+    reference in any attribute (outside the data URIs) or in the text."""
+    assert page.imgs, "no figure embedded"
+    for src in page.imgs:
+        assert src.startswith("data:image/png;base64,"), src[:40]
+        assert base64.b64decode(src.split(",", 1)[1], validate=True)[:8] == PNG_SIGNATURE
+    assert not {"script", "link", "iframe", "object", "embed"} & set(page.tags)
+    for tag, key, value in page.attrs:
+        if value.startswith("data:image/png;base64,"):
+            continue
+        for remote in ("http:", "https:", "//"):
+            assert remote not in value, (tag, key, value)
+    for remote in ("http:", "https:", "url("):
+        assert remote not in page.all_text
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("synthetic") / "sweep"
+    write_synthetic_sweep(out, SEVERITIES)
+    write_sweep_outputs(out)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# A sweep's report
+# ---------------------------------------------------------------------------------------------
+
+
+def test_sweep_report_embeds_its_figures_and_nothing_remote(sweep_dir):
+    page = _page(sweep_dir / "report.html")
+    _assert_self_contained(page)
+    # The trends, the waterfall and the zoomed bands; the same bytes as the files beside it.
+    assert len(page.imgs) == 3
+    for name in ("sweep.png", "sweep_spectra.png", "sweep_bands.png"):
+        encoded = base64.b64encode((sweep_dir / name).read_bytes()).decode()
+        assert any(src.endswith(encoded) for src in page.imgs), name
+
+
+def test_sweep_table_has_one_row_per_case_failed_ones_with_their_error(sweep_dir):
+    with open(sweep_dir / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    page = _page(sweep_dir / "report.html")
+    assert page.table_rows["cases"] == len(rows) == len(SEVERITIES) + 1
+    assert FAILED_ERROR in page.all_text
+
+
+def test_verdicts_state_the_designed_amplitudes_in_m_s2_and_db(sweep_dir):
+    page = _page(sweep_dir / "report.html")
+    text = page.all_text
+    for claim in ("Claim 1", "Claim 2", "Claim 3", "Claim 4"):
+        assert claim in text
+    assert len(page.verdicts) >= 6  # claims 1, 2, 3 and the three of claim 4
+    # 2fm1 is designed to rise linearly, 0.01 (1 + 2 s) m/s^2: +2.92 dB at severity 0.2. The Hann
+    # reading of a line 2.6 bins or more from others is good to ~0.1 % (0.01 dB); the noise,
+    # 60 dB below, moves it less; the report prints 2 decimals, hence 0.02 dB.
+    row = re.search(r"2fm1 gear2_acc_y_m_s2 (\S+) (\S+) ([+-]\d+\.\d+) dB", " ".join(text.split()))
+    assert row, "harmonic row of 2fm1 not found"
+    assert float(row.group(1)) == pytest.approx(amplitude_2fm1(0.0), rel=2e-3)
+    assert float(row.group(2)) == pytest.approx(amplitude_2fm1(0.2), rel=2e-3)
+    assert float(row.group(3)) == pytest.approx(20 * math.log10(amplitude_2fm1(0.2) / amplitude_2fm1(0.0)), abs=0.02)
+    assert "rises almost linearly" in text
+    # The sideband that grows from nothing is given above its floor, never as a ratio to the floor.
+    assert re.search(
+        r"2fm1\+fr2 not above the floor \([^)]*\) 0\.000\d+ \d+ dB above its floor", " ".join(text.split())
+    )
+    assert "relative to its healthy" not in text
+
+
+def test_report_command_rewrites_a_sweep_report(sweep_dir, tmp_path):
+    copy = tmp_path / "copied"
+    shutil.copytree(sweep_dir, copy)  # a copied folder still opens: nothing points outside it
+    (copy / "report.html").unlink()
+    before = sorted(p.name for p in copy.iterdir())
+    assert commands.main(["report", str(copy)]) == 0
+    assert sorted(p.name for p in copy.iterdir()) == sorted(before + ["report.html"])
+    assert written_here(copy / "report.html")
+    _assert_self_contained(_page(copy / "report.html"))
+
+
+def test_report_command_refuses_a_report_html_it_did_not_write(sweep_dir, tmp_path, capsys):
+    copy = tmp_path / "copied"
+    shutil.copytree(sweep_dir, copy)
+    (copy / "report.html").write_text("<html>my own notes</html>")
+    assert commands.main(["report", str(copy)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "report.html" in err[0] and "DIR" in err[0]
+    assert (copy / "report.html").read_text() == "<html>my own notes</html>"
+
+
+def test_sweep_with_too_few_cases_says_why_there_are_no_verdicts(tmp_path):
+    out = tmp_path / "two"
+    write_synthetic_sweep(out, (0.1,))
+    write_sweep_outputs(out)
+    page = _page(out / "report.html")
+    assert "No verdicts: 1 finished case(s)" in page.all_text
+    assert page.table_rows["cases"] == 2 and page.imgs == []  # no trend from one case
+
+
+# ---------------------------------------------------------------------------------------------
+# A run's report
+# ---------------------------------------------------------------------------------------------
+
+
+def test_run_report_embeds_both_figures_and_the_resolved_config(tmp_path):
+    out = tmp_path / "run"
+    write_synthetic_run(out, 0.1)
+    page = _page(out / "report.html")
+    _assert_self_contained(page)
+    assert len(page.imgs) == 2
+    assert (out / "config.toml").read_text().strip().splitlines()[0] in page.all_text
+    # Every peak of summary.json has its row, with the amplitude in m/s^2 as summary.json has it.
+    summary = json.loads((out / "summary.json").read_text())
+    assert page.table_rows["spectral_lines"] == len(summary["spectrum_peaks"])
+    two = next(p for p in summary["spectrum_peaks"] if p["label"] == "2fm1")
+    assert f"{two['amplitude']:.3g}" in page.all_text
+
+
+def test_failed_run_report_has_status_and_no_figures(tmp_path):
+    result = synthetic_result(0.1)
+    result.summary = {"status": "failed", "sensors": [], "note": "partial run: states until the divergence"}
+    from gearbox_mbs.run_files import write_run_directory
+
+    write_run_directory(tmp_path / "run", result, {"wear": {"model": "seed"}}, figures=False)
+    page = _page(tmp_path / "run" / "report.html")
+    assert page.imgs == [] and "partial run" in page.all_text and "failed" in page.all_text
+
+
+def test_simulate_writes_report_html(tmp_path):
+    out = tmp_path / "run"
+    proc = run_cli("simulate", "--duration", "0.05", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    page = _page(out / "report.html")
+    _assert_self_contained(page)
+    assert len(page.imgs) == 2
+    assert run_cli("report", out).returncode == 0
+
+
+@pytest.mark.slow
+def test_sweep_and_paper_figures_write_report_html(tmp_path):
+    out = tmp_path / "sweep"
+    proc = run_cli("sweep", "--severities", "0,0.1,0.2", "--duration", "0.1", "--jobs", "1", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    page = _page(out / "report.html")
+    _assert_self_contained(page)
+    assert page.table_rows["cases"] == 3 and "Claim 4" in page.all_text
+    for case in (p for p in out.iterdir() if p.is_dir()):
+        _assert_self_contained(_page(case / "report.html"))
+    figs = tmp_path / "figures"
+    proc = subprocess.run(
+        [shutil.which("python") or "python", "-m", "studies.paper_figures", "--sweep", str(out), "--out", str(figs)],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parents[1],
+        env={**__import__("os").environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+    )
+    assert proc.returncode == 0, proc.stderr
+    page = _page(figs / "report.html")
+    _assert_self_contained(page)
+    assert len(page.imgs) == 6 and page.table_rows["cases"] == 3
+
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "firefox")
+
+
+def _browser():
+    return next((shutil.which(b) for b in BROWSERS if shutil.which(b)), None)
+
+
+@pytest.mark.skipif(
+    _browser() is None, reason=f"no headless browser on this machine (looked for {', '.join(BROWSERS)})"
+)
+def test_report_renders_in_a_headless_browser(sweep_dir, tmp_path):
+    browser = _browser()
+    shot = tmp_path / "shot.png"
+    if "firefox" in browser:
+        argv = [browser, "--headless", "--screenshot", str(shot), (sweep_dir / "report.html").as_uri()]
+    else:
+        argv = [
+            browser,
+            "--headless",
+            "--disable-gpu",
+            "--no-sandbox",
+            f"--screenshot={shot}",
+            (sweep_dir / "report.html").as_uri(),
+        ]
+    subprocess.run(argv, capture_output=True, timeout=120, cwd=tmp_path)
+    from matplotlib.image import imread
+
+    pixels = imread(shot)
+    # Not blank: the text, tables and figures give the shot many distinct grey levels.
+    assert np.ptp(pixels[..., :3]) > 0.5 and np.unique(pixels[..., 0]).size > 10
+
+
+# ---------------------------------------------------------------------------------------------
+# The figures a reader needs
+# ---------------------------------------------------------------------------------------------
+
+
+def test_run_figures_are_labelled_with_units_sensors_and_case():
+    result = synthetic_result(0.1)
+    sensors = list(TOPOLOGY.vibration_sensors)
+    assert figure_problems(plot_spectrum(result), sensors, case_title(result.summary)) == []
+    assert figure_problems(plot_time_signals(result), case=case_title(result.summary)) == []
+
+
+def test_housing_accelerometers_get_their_own_panels():
+    # The spectrum figure is generic over the run's acceleration sensors, so the 3D variants'
+    # housing accelerometers appear without a change here.
+    result = synthetic_result(0.1, housing=True)
+    fig = plot_spectrum(result)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert sum(HOUSING in t for t in titles) == 2  # its spectrum and its spectrogram
+    assert figure_problems(fig, list(TOPOLOGY.vibration_sensors) + [HOUSING], case_title(result.summary)) == []
+
+
+def test_sweep_figures_are_labelled_with_units_sensors_and_case(sweep_dir):
+    sweep = load_sweep(sweep_dir)
+    runs = sweep.ok_runs()
+    stage = [TOPOLOGY.stage_sensor(s) for s in TOPOLOGY.stages]
+    assert figure_problems(plot_sweep(sweep.rows, name="sweep X"), stage, "sweep X") == []
+    assert figure_problems(plot_spectra_waterfall(runs, name="sweep X"), stage, "sweep X") == []
+    assert figure_problems(plot_mesh_bands(runs, name="sweep X"), stage, "sweep X") == []
+
+
+def test_trend_series_are_distinct_in_colour_and_marker_with_the_healthy_level(sweep_dir):
+    fig = plot_sweep(load_sweep(sweep_dir).rows)
+    for ax in fig.axes:
+        data = [ln for ln in ax.lines if len(ln.get_xdata()) > 2]
+        styles = [(ln.get_color(), ln.get_marker()) for ln in data]
+        assert len(set(styles)) == len(styles), ax.get_title()
+    panel = next(ax for ax in fig.axes if ax.get_title().startswith("stage-1 mesh harmonics"))
+    # One dotted reference line per series at its healthy (severity 0) value.
+    healthy = {ln.get_ydata()[0] for ln in panel.lines if ln.get_linestyle() == ":" and len(ln.get_xdata()) == 2}
+    series = {ln.get_ydata()[0] for ln in panel.lines if len(ln.get_xdata()) > 2}
+    assert healthy == series
+
+
+def test_sideband_marks_sit_at_the_kinematic_frequencies():
+    marks = {name: f for f, name, _ in sideband_marks(400.0, {1: 3.0, 2: 15.0})}
+    assert marks["+fr2"] == 415.0 and marks["-2fr1"] == 394.0 and marks["+3fr2"] == 445.0
+    assert len(marks) == 12  # orders 1..3, both sides, both shafts
+
+
+def test_spectrogram_reads_a_sinusoid_at_its_amplitude():
+    # A 2 m/s^2 sinusoid on a bin of the segment: 20 log10 2 = 6.02 dB re 1 m/s^2 in every
+    # segment; the Hann segments' on-bin reading is exact, the edges of the record aside.
+    n = 8192
+    nperseg = 1024
+    f0 = 50 * FS_HZ / nperseg
+    x = 2.0 * np.sin(2 * np.pi * f0 * np.arange(n) / FS_HZ)
+    f, _, level = spectrogram_db(x, FS_HZ)
+    k = int(np.argmin(np.abs(f - f0)))
+    assert np.allclose(level[k], 20 * np.log10(2.0), atol=0.01)
+
+
+def test_loaded_run_holds_what_was_written(tmp_path):
+    result = write_synthetic_run(tmp_path / "run", 0.05, figures=False)
+    run = load_run(tmp_path / "run")
+    assert np.array_equal(run.t, result.t)
+    assert set(run.signals) == set(result.signals)
+    assert np.array_equal(run.signals["gear2_acc_y_m_s2"], result.signals["gear2_acc_y_m_s2"])
+    assert run.summary["wear"]["severity"] == 0.05 and run.config["wear"]["severity"] == 0.05
+    with pytest.raises(ValueError, match="path"):
+        load_run(tmp_path)
