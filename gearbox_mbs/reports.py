@@ -107,32 +107,44 @@ def figures_html(figures: dict, captions: dict) -> str:
 # ---------------------------------------------------------------------------------------------
 
 
+def _get(d, *keys):
+    for k in keys:
+        d = d.get(k) if isinstance(d, dict) else None
+    return d
+
+
 def _operating_table(s):
+    """The run's figures that summary.json holds, one row each: (quantity, value, unit)."""
     rows = [["status", s.get("status", "n/a"), ""]]
-    if s.get("status") == "ok":
-        rows += [
-            ["simulated time after settling", number(s["simulated_time_s"], ".4g"), "s"],
-            ["sample rate", number(s["sample_rate_hz"], "g"), "Hz"],
-            ["input speed", number(s["speeds_rpm"]["input"], ".2f"), "rpm"],
-        ]
-        rows += [[f"shaft rate, {k} shaft", number(v, ".4f"), "Hz"] for k, v in s["shaft_frequency_hz"].items()]
-        rows += [[f"mesh frequency, {k}", number(v, ".2f"), "Hz"] for k, v in s["mesh_frequency_hz"].items()]
-        for part in ("driver", "load"):
-            rows += [
-                [f"{part} torque", number(s[part]["torque_nm"], ".2f"), "N m"],
-                [f"{part} power", number(s[part]["power_w"], ".1f"), "W"],
-            ]
-        rows += [[f"loss: {k}", number(v, ".3g"), "W"] for k, v in s["losses_w"].items()]
-        rows += [
-            [
-                "energy balance error (|driver - load - losses - stored| / driver energy)",
-                number(s["energy_balance_error"], ".2e"),
-                "-",
-            ],
-            ["real-time factor (simulated / wall time)", number(s.get("real_time_factor"), ".3g"), "-"],
-        ]
-    elif s.get("note"):
+    if s.get("note"):
         rows.append(["note", s["note"], ""])
+    wanted = [
+        ("simulated time after settling", ("simulated_time_s",), ".4g", "s"),
+        ("sample rate", ("sample_rate_hz",), "g", "Hz"),
+        ("input speed", ("speeds_rpm", "input"), ".2f", "rpm"),
+    ]
+    wanted += [
+        (f"shaft rate, {k} shaft", ("shaft_frequency_hz", k), ".4f", "Hz") for k in s.get("shaft_frequency_hz", {})
+    ]
+    wanted += [(f"mesh frequency, {k}", ("mesh_frequency_hz", k), ".2f", "Hz") for k in s.get("mesh_frequency_hz", {})]
+    for part in ("driver", "load"):
+        wanted += [
+            (f"{part} torque", (part, "torque_nm"), ".2f", "N m"),
+            (f"{part} power", (part, "power_w"), ".1f", "W"),
+        ]
+    wanted += [(f"loss: {k}", ("losses_w", k), ".3g", "W") for k in s.get("losses_w", {})]
+    wanted += [
+        (
+            "energy balance error (|driver - load - losses - stored| / driver energy)",
+            ("energy_balance_error",),
+            ".2e",
+            "-",
+        ),
+        ("real-time factor (simulated / wall time)", ("real_time_factor",), ".3g", "-"),
+    ]
+    rows += [
+        [label, number(_get(s, *keys), spec), unit] for label, keys, spec, unit in wanted if _get(s, *keys) is not None
+    ]
     return table_html(["quantity", "value", "unit"], rows, "operating_point", text_columns=(0, 2))
 
 
@@ -203,7 +215,7 @@ def run_report_html(run, config_text: str, name: str, figures: dict) -> str:
     """report.html of one run. `run`: SimulationResult or RunData; `config_text`: its
     config.toml; `name`: the folder's name; `figures`: {file name: PNG bytes}."""
     s = run.summary
-    title = f"gearbox-mbs run {name}: {case_title(s)}" if s.get("status") == "ok" else f"gearbox-mbs run {name}: failed"
+    title = f"gearbox-mbs run {name}: " + (case_title(s) if s.get("status") == "ok" else "failed")
     parts = [
         section(
             "Run",
@@ -216,7 +228,7 @@ def run_report_html(run, config_text: str, name: str, figures: dict) -> str:
             ident="run",
         )
     ]
-    if s.get("status") == "ok" and s.get("spectrum_peaks"):
+    if s.get("status") == "ok" and s.get("spectrum_peaks") and s.get("sample_rate_hz"):
         parts.append(
             section(
                 "Mesh harmonics and sidebands",

@@ -23,6 +23,7 @@ from gearbox_mbs.config import (
     to_toml,
 )
 from gearbox_mbs.errors import SimulationFailed
+from gearbox_mbs.output_dirs import write_marker
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.reference import ReferenceModel
 from tests.cli_runner import run_cli
@@ -357,7 +358,46 @@ FLAG_CASES = [
         "bearing[1].radial_stiffness_n_m",
     ),
     ("sweep-param-unknown-key", SWEEP + ["--param", "load.torque=80"], "load.torque"),
+    ("report-dir-missing", ["report"], "DIR"),
+    ("report-dir-absent", ["report", "nope"], "DIR nope: does not exist"),
+    ("report-dir-not-written-here", ["report", "."], "DIR .: has no .gearbox-mbs-run marker"),
 ]
+
+
+def _users_folder(root):
+    (root / "mine").mkdir()
+    (root / "mine" / "notes.txt").write_text("my notes")
+
+
+def _figures_folder(root):
+    (root / "mine").mkdir()
+    write_marker(root / "mine", "figures")
+
+
+def _run_without_summary(root):
+    (root / "mine").mkdir()
+    write_marker(root / "mine", "run")
+    (root / "mine" / "config.toml").write_text("")
+
+
+def _a_file(root):
+    (root / "mine").write_text("x")
+
+
+@pytest.mark.parametrize(
+    "make, fragment",
+    [
+        (_users_folder, "DIR mine: has no .gearbox-mbs-run marker"),
+        (_figures_folder, "DIR mine: holds a gearbox-mbs figures folder marker"),
+        (_run_without_summary, "DIR mine: a run folder without summary.json"),
+        (_a_file, "DIR mine: is not a folder"),
+    ],
+    ids=["users-folder", "figures-folder", "run-without-summary", "a-file"],
+)
+def test_report_refuses_a_folder_it_cannot_report_on(make, fragment, tmp_path, monkeypatch, capsys):
+    make(tmp_path)
+    line = _main(["report", "mine"], tmp_path, monkeypatch, capsys)
+    assert fragment in line
 
 
 @pytest.mark.parametrize("argv, fragment", [c[1:] for c in FLAG_CASES], ids=[c[0] for c in FLAG_CASES])
