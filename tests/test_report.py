@@ -356,3 +356,19 @@ def test_loaded_run_holds_what_was_written(tmp_path):
     assert run.summary["wear"]["severity"] == 0.05 and run.config["wear"]["severity"] == 0.05
     with pytest.raises(ValueError, match="path"):
         load_run(tmp_path)
+
+
+def test_report_md_states_levels_in_m_s2_and_db_not_ratios(sweep_dir, tmp_path):
+    from gearbox_mbs.claims import study
+    from gearbox_mbs.sweep_plots import ok_rows
+    from studies.paper_figures import report
+
+    st = study(sweep_dir, ok_rows(load_sweep(sweep_dir).rows))
+    report(st, tmp_path)
+    text = (tmp_path / "REPORT.md").read_text()
+    change = 20 * math.log10(amplitude_2fm1(0.2) / amplitude_2fm1(0.0))
+    m = re.search(r"- 2fm1: healthy (\S+) m/s\^2, at severity 0\.2 (\S+) m/s\^2 \(([+-]\d+\.\d+) dB\)", text)
+    assert m, "2fm1 line of REPORT.md"
+    assert float(m.group(3)) == pytest.approx(change, abs=0.02)
+    assert "relative to its healthy" not in text
+    assert re.search(r"2fm1\+fr2 .*dB above its floor \(no healthy line", text)
