@@ -17,6 +17,10 @@ from matplotlib.figure import Figure
 from . import analysis
 
 DPI = 110
+# Panel titles at a fixed height: matplotlib otherwise measures every axis's tick labels at each
+# draw to lift the title clear of them (a third of the drawing time of a 16-panel figure), and
+# no panel here has ticks on top.
+TITLE = {"fontsize": 9, "y": 1.0}
 ACCELERATION_UNIT = "m/s^2"
 # Dynamic range of the spectrogram's colour scale: lines 80 dB below the strongest are noise
 # of the decimation filter and the solver at these record lengths.
@@ -84,9 +88,9 @@ def plot_time_signals(result, path=None):
     axes[2].set_ylabel("driver speed (rpm)")
     ax2.set_ylabel("load speed (rpm)", color="C1")
     axes[2].set_xlabel("time (s)")
-    axes[0].set_title("accelerations of every acceleration sensor", fontsize=9)
-    axes[1].set_title("transmission error of each stage", fontsize=9)
-    axes[2].set_title("shaft speeds", fontsize=9)
+    axes[0].set_title("accelerations of every acceleration sensor", **TITLE)
+    axes[1].set_title("transmission error of each stage", **TITLE)
+    axes[2].set_title("shaft speeds", **TITLE)
     fig.suptitle("Time signals, last 0.1 s: " + case_title(result.summary))
     set_margins(fig, right=0.9, top=0.6, hspace=0.3)
     if path is not None:
@@ -174,9 +178,9 @@ def plot_spectrum(result, path=None):
             )
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("amplitude (m/s$^2$)")
-        ax.set_title(f"{sensor}: amplitude spectrum; {case}", fontsize=9)
+        ax.set_title(f"{sensor}: amplitude spectrum; {case}", **TITLE)
         ax.legend(fontsize=7, loc="upper right")
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3)
         fs_g, times, level = spectrogram_db(x, fs)
         keep = fs_g <= top
         t0 = float(result.t[0]) if len(result.t) else 0.0
@@ -193,7 +197,7 @@ def plot_spectrum(result, path=None):
         )
         ax_sg.set_xlabel("time (s)")
         ax_sg.set_ylabel("frequency (Hz)")
-        ax_sg.set_title(f"{sensor}: spectrogram; {case}", fontsize=9)
+        ax_sg.set_title(f"{sensor}: spectrogram; {case}", **TITLE)
         bar = fig.colorbar(image, ax=ax_sg)
         bar.set_label("amplitude (dB re 1 m/s$^2$)")
     set_margins(fig, right=0.2, wspace=0.18, hspace=0.42, top=0.35)

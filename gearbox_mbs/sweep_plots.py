@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .plots import set_margins
+from .plots import TITLE, set_margins
 
 MARKERS = "osD^v<>ph*"
 INDICATOR_LABELS = {
@@ -79,8 +79,8 @@ def trend_panel(ax, x, series, ylabel, title, reference=None):
     if reference is not None:
         ax.plot([], [], color="0.4", lw=0.7, ls=":", label=f"{reference} level")
     ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3, which="both")
+    ax.set_title(title, **TITLE)
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=6, ncol=2 if len(series) > 3 else 1)
 
 

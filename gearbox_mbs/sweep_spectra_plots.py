@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from . import analysis
 from .plant import TOPOLOGY
-from .plots import set_margins
+from .plots import TITLE, set_margins
 
 # Levels below this are shown at it: the spectra's numerical floor (dB re 1 m/s^2) lies below.
 FLOOR_DB = -160.0
@@ -103,7 +103,7 @@ def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
         _mark_harmonics(ax, mesh_hz, f_max)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel(f"amplitude (dB re 1 m/s$^2$), +{offset_db:g} dB per case")
-        ax.set_title(f"{sensor}: spectra against wear severity (offset {offset_db:g} dB per case); {name}", fontsize=9)
+        ax.set_title(f"{sensor}: spectra against wear severity (offset {offset_db:g} dB per case); {name}", **TITLE)
         ax.legend(fontsize=7, loc="upper left", ncol=2)
         ax.grid(alpha=0.3)
         top = float(np.max(levels))
@@ -122,7 +122,7 @@ def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
         _mark_harmonics(ax_map, mesh_hz, f_max)
         ax_map.set_xlabel("frequency (Hz)")
         ax_map.set_ylabel("wear severity (-), one row per case")
-        ax_map.set_title(f"{sensor}: severity x frequency map of the level; {name}", fontsize=9)
+        ax_map.set_title(f"{sensor}: severity x frequency map of the level; {name}", **TITLE)
         fig.colorbar(image, ax=ax_map).set_label("amplitude (dB re 1 m/s$^2$)")
     set_margins(fig, right=0.2, top=0.35, wspace=0.2, hspace=0.35)
     return fig
@@ -191,8 +191,8 @@ def plot_mesh_bands(runs, harmonics=(1, 2, 3), name="sweep"):
             ax.set_xlim(centre - half, centre + half)
             ax.set_xlabel("frequency (Hz)")
             ax.set_ylabel("amplitude (m/s$^2$)")
-            ax.set_title(f"{sensor}: band around {n}fm{stage} = {centre:.1f} Hz; {name}", fontsize=9)
+            ax.set_title(f"{sensor}: band around {n}fm{stage} = {centre:.1f} Hz; {name}", **TITLE)
             ax.legend(fontsize=6, loc="lower left")
-            ax.grid(alpha=0.3, which="both")
+            ax.grid(alpha=0.3)
     set_margins(fig, top=0.35, right=0.2, wspace=0.25, hspace=0.35)
     return fig
