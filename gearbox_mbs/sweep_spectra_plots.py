@@ -26,6 +26,8 @@ BAND_SHAFT_RATES = 3.3
 SIDEBAND_ORDERS = (1, 2, 3)
 # Colour range of the map: the mesh lines and sidebands stand 40-100 dB above the floor.
 MAP_RANGE_DB = 100.0
+# Points per spectrum in the waterfall: about the panel's width in pixels at the figures' dpi.
+DISPLAY_COLUMNS = 800
 
 
 def severity_of(run) -> float:
@@ -72,11 +74,26 @@ def _mark_harmonics(ax, mesh_hz, f_max):
                 ax.axvline(n * fm, color=f"C{3 - k}", lw=0.6, ls=":", label=f"n fm{stage[-1]}" if n == 1 else None)
 
 
-def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
+def peak_hold(freqs, levels, columns=DISPLAY_COLUMNS):
+    """The spectra `levels` (n, m) over `freqs` (m,) in Hz reduced to at most `columns` points,
+    each the largest level of its group of adjacent bins at the group's first frequency: what a
+    figure a few hundred pixels wide can show of a record of many thousand bins, with every line
+    kept at its height (plain thinning or pixel resampling drops narrow peaks)."""
+    levels = np.atleast_2d(levels)
+    group = max(1, -(-freqs.size // columns))
+    if group == 1:
+        return freqs, levels
+    pad = (-freqs.size) % group
+    padded = np.pad(levels, ((0, 0), (0, pad)), constant_values=-np.inf)
+    return freqs[::group], padded.reshape(levels.shape[0], -1, group).max(axis=2)
+
+
+def plot_spectra_waterfall(runs, sensors=None, offset_db=30.0, name="sweep"):
     """Waterfall of the spectra against severity, one row per sensor (default: each stage's
     sensor): left, each case's level in dB re 1 m/s^2 raised by `offset_db` per case and
     named at its end; right, the severity x frequency map of the same levels. Mesh harmonics
-    dotted. Frequencies up to 3.3 fm of the faster stage (or Nyquist)."""
+    dotted. Frequencies up to 3.3 fm of the faster stage (or Nyquist); each spectrum peak-held to
+    the panel's width (peak_hold), levels shown down to MAP_RANGE_DB below the strongest."""
     s0 = runs[0].summary
     sensors = sensors or list(stage_sensors(s0).values())
     mesh_hz = s0["mesh_frequency_hz"]
@@ -88,9 +105,11 @@ def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
     for (ax, ax_map), sensor in zip(axes, sensors):
         freqs, amps = spectra_matrix(runs, sensor)
         band = freqs <= f_max
-        f, levels = freqs[band], level_db(amps[:, band])
+        f, levels = peak_hold(freqs[band], level_db(amps[:, band]))
+        top = float(np.max(levels))
+        levels = np.maximum(levels, top - MAP_RANGE_DB)
         for i, (sev, lev) in enumerate(zip(x, levels)):
-            ax.plot(f, lev + i * offset_db, lw=0.5, color=colors[i], label=f"severity {sev:g}")
+            ax.plot(f, lev + i * offset_db, lw=0.6, color=colors[i], label=f"severity {sev:g}")
             ax.annotate(
                 f"{sev:g}",
                 (f[-1], lev[-40:].mean() + i * offset_db),
@@ -106,7 +125,6 @@ def plot_spectra_waterfall(runs, sensors=None, offset_db=20.0, name="sweep"):
         ax.set_title(f"{sensor}: spectra against wear severity (offset {offset_db:g} dB per case); {name}", **TITLE)
         ax.legend(fontsize=7, loc="upper left", ncol=2)
         ax.grid(alpha=0.3)
-        top = float(np.max(levels))
         # One row per case, whatever the severity steps: a cell never spans severities not run.
         image = ax_map.imshow(
             levels,

@@ -372,3 +372,18 @@ def test_report_md_states_levels_in_m_s2_and_db_not_ratios(sweep_dir, tmp_path):
     assert float(m.group(3)) == pytest.approx(change, abs=0.02)
     assert "relative to its healthy" not in text
     assert re.search(r"2fm1\+fr2 .*dB above its floor \(no healthy line", text)
+
+
+def test_peak_hold_keeps_every_line_at_its_height():
+    # 10 000 bins to 800 points: a one-bin line 120 dB above the floor keeps its level exactly,
+    # where thinning to every 13th bin would miss it 12 times in 13.
+    from gearbox_mbs.sweep_spectra_plots import peak_hold
+
+    freqs = np.arange(10_000) * 0.25
+    levels = np.full((2, freqs.size), -140.0)
+    levels[0, 4321] = -20.0
+    f, held = peak_hold(freqs, levels, columns=800)
+    assert f.size == held.shape[1] <= 800
+    assert held[0].max() == -20.0 and held[1].max() == -140.0
+    k = int(np.argmax(held[0]))
+    assert f[k] <= freqs[4321] < f[k] + (f[1] - f[0])
