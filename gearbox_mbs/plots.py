@@ -59,7 +59,9 @@ def case_title(summary) -> str:
 def acceleration_sensors(summary) -> list:
     """Names of the run's acceleration sensors (m/s^2: the gear bearings' and any housing
     accelerometers), in summary.json's sensor order."""
-    units = summary.get("sensor_units") or {}
+    units = summary.get("sensor_units")
+    if not units:  # written before summary.json had units: the unit is in the name
+        return [s for s in summary.get("sensors", []) if s.endswith("_m_s2")]
     return [s for s in summary.get("sensors", []) if units.get(s) == ACCELERATION_UNIT]
 
 

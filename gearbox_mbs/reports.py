@@ -87,15 +87,31 @@ def sweep_figures(sweep: SweepData, runs=None, name=None) -> dict:
     from .sweep_spectra_plots import plot_mesh_bands, plot_spectra_waterfall
 
     ok = ok_rows(sweep.rows)
-    if len(ok) < 2:
+    key = trend_key(sweep.rows)
+    if len(ok) < 2 or key is None:
         return {}
     label = f"sweep {name or sweep.path.name}"
-    out = {"sweep.png": png_bytes(plot_sweep(sweep.rows, name=label))}
+    out = {"sweep.png": png_bytes(plot_sweep(sweep.rows, x_key=key, name=label))}
     runs = sweep.ok_runs() if runs is None else runs
     if len({r.summary["wear"]["severity"] for r in runs}) == len(runs) >= 2:
         out["sweep_spectra.png"] = png_bytes(plot_spectra_waterfall(runs, name=label))
         out["sweep_bands.png"] = png_bytes(plot_mesh_bands(runs, name=label))
     return out
+
+
+def trend_key(rows):
+    """The sweep.csv column to draw the trends against: `severity` when it varies over the
+    finished cases, else the first swept key whose values are distinct numbers; None when there
+    is none (a sweep over words, or of one case)."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    for key in ["severity"] + swept_keys(rows):
+        try:
+            values = [float(r[key]) for r in ok]
+        except (KeyError, TypeError, ValueError):
+            continue
+        if len(set(values)) == len(values) > 1:
+            return key
+    return None
 
 
 def figures_html(figures: dict, captions: dict) -> str:

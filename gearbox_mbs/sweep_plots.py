@@ -44,10 +44,33 @@ def ok_rows(rows, x_key="severity"):
     return sorted(good, key=lambda r: float(r[x_key]))
 
 
+# Unit suffixes of config key names (README, Configuration), longest first.
+KEY_UNITS = (
+    ("_kg_m3", "kg/m^3"),
+    ("_n_m_s", "N s/m"),
+    ("_n_m", "N/m"),
+    ("_nm", "N m"),
+    ("_gpa", "GPa"),
+    ("_mpa", "MPa"),
+    ("_rpm", "rpm"),
+    ("_deg", "deg"),
+    ("_hz", "Hz"),
+    ("_mm", "mm"),
+    ("_um", "um"),
+    ("_kw", "kW"),
+    ("_w", "W"),
+    ("_s", "s"),
+    ("_c", "degC"),
+)
+
+
 def x_label(x_key):
-    """Axis label of the swept value: severity is dimensionless, a config key carries its unit
-    in its name (README, Configuration)."""
-    return "wear severity (-)" if x_key == "severity" else f"{x_key} (unit in the key name)"
+    """Axis label of the swept value with its unit: severity is dimensionless, a config key
+    carries its unit in its name (README, Configuration); '-' when it has none."""
+    if x_key == "severity":
+        return "wear severity (-)"
+    unit = next((u for suffix, u in KEY_UNITS if x_key.endswith(suffix)), "-")
+    return f"{x_key} ({unit})"
 
 
 def reference_name(rows, x_key="severity"):

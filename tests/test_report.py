@@ -387,3 +387,26 @@ def test_peak_hold_keeps_every_line_at_its_height():
     assert held[0].max() == -20.0 and held[1].max() == -140.0
     k = int(np.argmax(held[0]))
     assert f[k] <= freqs[4321] < f[k] + (f[1] - f[0])
+
+
+def test_param_sweep_trends_against_the_swept_key_without_verdicts(tmp_path):
+    from gearbox_mbs.output_dirs import write_marker
+    from gearbox_mbs.sweep import case_features, write_sweep_csv
+
+    out = tmp_path / "torque"
+    out.mkdir()
+    write_marker(out, "sweep")
+    rows = []
+    for i, torque in enumerate((80, 95, 110)):
+        name = f"case{i:03d}_torquenm{torque}"
+        result = write_synthetic_run(out / name, 0.1, figures=False, kind="case")
+        row = {"case": name, "severity": 0.1, "load.torque_nm": torque, "status": "ok", "error": ""}
+        rows.append({**row, **case_features(result)})
+    write_sweep_csv(out / "sweep.csv", rows, extra_columns=["load.torque_nm"])
+    write_sweep_outputs(out)
+    page = _page(out / "report.html")
+    assert len(page.imgs) == 1  # the trends; no spectra against a severity that does not vary
+    assert "No verdicts: the sweep varies other keys" in page.all_text
+    fig = plot_sweep(load_sweep(out).rows, x_key="load.torque_nm", name="torque")
+    assert fig.axes[0].get_xlabel() == "load.torque_nm (N m)"
+    assert figure_problems(fig, [TOPOLOGY.stage_sensor(1)], "torque") == []
