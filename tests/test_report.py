@@ -8,9 +8,11 @@ import base64
 import csv
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
+import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -240,12 +242,13 @@ def test_sweep_and_paper_figures_write_report_html(tmp_path):
     for case in (p for p in out.iterdir() if p.is_dir()):
         _assert_self_contained(_page(case / "report.html"))
     figs = tmp_path / "figures"
+    repo = Path(__file__).resolve().parents[1]
     proc = subprocess.run(
-        [shutil.which("python") or "python", "-m", "studies.paper_figures", "--sweep", str(out), "--out", str(figs)],
+        [sys.executable, "-m", "studies.paper_figures", "--sweep", str(out), "--out", str(figs)],
         capture_output=True,
         text=True,
-        cwd=Path(__file__).resolve().parents[1],
-        env={**__import__("os").environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+        cwd=repo,
+        env={**os.environ, "PYTHONPATH": str(repo), "MPLBACKEND": "Agg"},
     )
     assert proc.returncode == 0, proc.stderr
     page = _page(figs / "report.html")
