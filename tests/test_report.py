@@ -317,6 +317,11 @@ def test_sweep_figures_are_labelled_with_units_sensors_and_case(sweep_dir):
     assert figure_problems(plot_sweep(sweep.rows, name="sweep X"), stage, "sweep X") == []
     assert figure_problems(plot_spectra_waterfall(runs, name="sweep X"), stage, "sweep X") == []
     assert figure_problems(plot_mesh_bands(runs, name="sweep X"), stage, "sweep X") == []
+    from studies.paper_figures import fig_trends, harmonic_panels, sideband_panels
+
+    sensors = dict(zip(TOPOLOGY.stages, stage))
+    assert figure_problems(fig_trends(sweep.rows, harmonic_panels(sensors), "Fig. 10"), stage) == []
+    assert figure_problems(fig_trends(sweep.rows, sideband_panels(sensors), "Fig. 11"), stage[:1]) == []
 
 
 def test_trend_series_are_distinct_in_colour_and_marker_with_the_healthy_level(sweep_dir):
