@@ -13,6 +13,7 @@ import io
 import numpy as np
 import scipy.signal
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator
 
 from . import analysis
 
@@ -43,6 +44,17 @@ def set_margins(fig, left=0.9, right=0.3, top=0.5, bottom=0.6, wspace=0.3, hspac
     fig.subplots_adjust(
         left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h, wspace=wspace, hspace=hspace
     )
+
+
+def decade_ticks(ax):
+    """On a log y axis of `ax` whose limits hold two or more decade marks, ticks at the decades
+    only: its minor ticks carry no labels then, and drawing them is a third of the time of a
+    figure of many log panels. An axis with fewer decade marks keeps them: they are its labels."""
+    if ax.get_yscale() != "log":
+        return
+    low, high = ax.get_ylim()
+    if low > 0 and np.floor(np.log10(high)) - np.ceil(np.log10(low)) >= 1:
+        ax.yaxis.set_minor_locator(NullLocator())
 
 
 def case_title(summary) -> str:
@@ -178,6 +190,7 @@ def plot_spectrum(result, path=None):
                 ms=4,
                 label="sideband n fm +/- fr",
             )
+        decade_ticks(ax)
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("amplitude (m/s$^2$)")
         ax.set_title(f"{sensor}: amplitude spectrum; {case}", **TITLE)

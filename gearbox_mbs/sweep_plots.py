@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .plots import TITLE, set_margins
+from .plots import TITLE, decade_ticks, set_margins
 
 MARKERS = "osD^v<>ph*"
 INDICATOR_LABELS = {
@@ -101,6 +101,7 @@ def trend_panel(ax, x, series, ylabel, title, reference=None):
             ax.axhline(y[0], color=color, lw=0.7, ls=":", alpha=0.8)
     if reference is not None:
         ax.plot([], [], color="0.4", lw=0.7, ls=":", label=f"{reference} level")
+    decade_ticks(ax)
     ax.set_ylabel(ylabel)
     ax.set_title(title, **TITLE)
     ax.grid(alpha=0.3)

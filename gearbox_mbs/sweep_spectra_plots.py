@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from . import analysis
 from .plant import TOPOLOGY
-from .plots import TITLE, set_margins
+from .plots import TITLE, decade_ticks, set_margins
 
 # Levels below this are shown at it: the spectra's numerical floor (dB re 1 m/s^2) lies below.
 FLOOR_DB = -160.0
@@ -207,6 +207,7 @@ def plot_mesh_bands(runs, harmonics=(1, 2, 3), name="sweep"):
                     [], [], color=c, lw=0.6, ls=":", label=f"n fm{stage} +/- j fr{k} ({TOPOLOGY.shaft_names[k - 1]})"
                 )
             ax.set_xlim(centre - half, centre + half)
+            decade_ticks(ax)
             ax.set_xlabel("frequency (Hz)")
             ax.set_ylabel("amplitude (m/s$^2$)")
             ax.set_title(f"{sensor}: band around {n}fm{stage} = {centre:.1f} Hz; {name}", **TITLE)
