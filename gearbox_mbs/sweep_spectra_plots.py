@@ -15,6 +15,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from . import analysis
+from .claims import parse_label
 from .plant import TOPOLOGY
 from .plots import TITLE, decade_ticks, set_margins
 
@@ -39,7 +40,7 @@ def stage_sensors(summary) -> dict:
     """{stage: sensor name} the run's spectrum peaks of each stage were read from (summary.json)."""
     out = {}
     for p in summary.get("spectrum_peaks", []):
-        out.setdefault(int(p["label"].split("fm")[1][0]), p["sensor"])
+        out.setdefault(parse_label(p["label"])[1], p["sensor"])
     return out
 
 
