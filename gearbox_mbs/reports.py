@@ -166,9 +166,10 @@ def _operating_table(s):
 
 def spectral_lines(run) -> list:
     """The run's mesh harmonics and sidebands for a reader: per peak of summary.json, the
-    amplitude (m/s^2), its level (dB re 1 m/s^2), a sideband's level relative to its carrier
-    (dB) and whether analysis.sideband_acceptance finds it (a Hann peak within 0.1 bin of where
-    the kinematics puts it, 6 dB above the local noise floor). Returns a list of dicts."""
+    amplitude (m/s^2), its level (dB re 1 m/s^2), whether analysis.sideband_acceptance finds it
+    (a Hann peak within 0.1 bin of where the kinematics puts it, 6 dB above the local noise
+    floor) and, for a sideband it finds, its level relative to its carrier (dB). Returns a list
+    of dicts."""
     s = run.summary
     peaks = s.get("spectrum_peaks", [])
     fs = s.get("sample_rate_hz")
@@ -187,7 +188,10 @@ def spectral_lines(run) -> list:
                 acc = analysis.sideband_acceptance(f, a, p["expected_hz"], others)
         amp = p.get("amplitude")
         carrier = carriers.get(p["label"].split("+")[0].split("-")[0])
-        rel = 20 * np.log10(amp / carrier) if "fr" in p["label"] and amp and carrier else None
+        # Relative to the carrier only where the sideband is there: a refused read is the largest
+        # bin of its band (leakage, noise), and a dBc of it would read as a line.
+        found = acc is not None and acc["accepted"]
+        rel = 20 * np.log10(amp / carrier) if "fr" in p["label"] and found and amp and carrier else None
         out.append({**p, "level_db": 20 * np.log10(amp) if amp else None, "re_carrier_db": rel, "acceptance": acc})
     return out
 

@@ -25,6 +25,7 @@ from synthetic_runs import (
     FS_HZ,
     HOUSING,
     amplitude_2fm1,
+    sideband_2fm1_fr2,
     synthetic_result,
     write_synthetic_run,
     write_synthetic_sweep,
@@ -209,6 +210,17 @@ def test_run_report_embeds_both_figures_and_the_resolved_config(tmp_path):
     assert page.table_rows["spectral_lines"] == len(summary["spectrum_peaks"])
     two = next(p for p in summary["spectrum_peaks"] if p["label"] == "2fm1")
     assert f"{two['amplitude']:.3g}" in page.all_text
+    # The designed sideband, 0.0004 m/s^2 beside 0.012 m/s^2: found, at 20 log10(1/30) = -29.5 dB
+    # from its carrier (printed to 0.1 dB); 1fm1+fr2, which holds only noise, is refused and has
+    # no level relative to its carrier.
+    flat = " ".join(page.all_text.split())
+    found = re.search(r"2fm1\+fr2 gear2_acc_y_m_s2 \S+ \S+ (\S+) \S+ ([+-]\d+\.\d) yes", flat)
+    assert found, "row of 2fm1+fr2"
+    assert float(found.group(1)) == pytest.approx(sideband_2fm1_fr2(0.1), rel=2e-3)
+    assert float(found.group(2)) == pytest.approx(
+        20 * math.log10(sideband_2fm1_fr2(0.1) / amplitude_2fm1(0.1)), abs=0.1
+    )
+    assert re.search(r"1fm1\+fr2 gear2_acc_y_m_s2 \S+ \S+ \S+ \S+ n/a no: floor", flat)
 
 
 def test_failed_run_report_has_status_and_no_figures(tmp_path):
