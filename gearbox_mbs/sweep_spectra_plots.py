@@ -38,7 +38,7 @@ def severity_of(run) -> float:
 
 def stage_sensors(summary) -> dict:
     """{stage: sensor name} the run's spectrum peaks of each stage were read from (summary.json)."""
-    out = {}
+    out: dict[int, str] = {}
     for p in summary.get("spectrum_peaks", []):
         out.setdefault(parse_label(p["label"])[1], p["sensor"])
     return out
