@@ -294,11 +294,9 @@ def swept_keys(rows) -> list:
 
 
 def sweep_study(sweep: SweepData):
-    """(claims.study of the sweep, None) when its finished cases are >= 3 at distinct
-    severities and nothing else is swept; else (None, why not)."""
-    from .sweep_plots import ok_rows
-
-    ok = ok_rows(sweep.rows)
+    """(claims.study of the sweep, None) when its finished cases (those whose folders are there)
+    are >= 3 at distinct severities and nothing else is swept; else (None, why not)."""
+    ok = sweep.ok_rows()
     if swept_keys(sweep.rows):
         return None, "the sweep varies other keys than the wear severity, so no trend with severity is judged"
     if len(ok) < 3 or len({float(r["severity"]) for r in ok}) < len(ok):

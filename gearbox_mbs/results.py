@@ -57,11 +57,23 @@ class SweepData:
         """The run folder of case `case` (its name in the `case` column)."""
         return load_run(self.path / case)
 
+    def ok_rows(self) -> list:
+        """The rows of the finished cases whose folder is there (summary.json, config.toml),
+        sorted by severity (then case name)."""
+        good = [
+            r
+            for r in self.rows
+            if r.get("status") == "ok"
+            and (self.path / r["case"] / "summary.json").is_file()
+            and (self.path / r["case"] / "config.toml").is_file()
+        ]
+        return sorted(
+            good, key=lambda r: (float(r["severity"]) if r.get("severity") not in (None, "") else 0.0, r["case"])
+        )
+
     def ok_runs(self) -> list:
-        """The finished cases' runs, sorted by severity (then case name)."""
-        good = [r for r in self.rows if r.get("status") == "ok" and (self.path / r["case"] / "summary.json").is_file()]
-        good.sort(key=lambda r: (float(r["severity"]) if r.get("severity") not in (None, "") else 0.0, r["case"]))
-        return [self.run(r["case"]) for r in good]
+        """The finished cases' runs (those of ok_rows), sorted by severity (then case name)."""
+        return [self.run(r["case"]) for r in self.ok_rows()]
 
 
 def load_run(path) -> RunData:

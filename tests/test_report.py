@@ -430,3 +430,14 @@ def test_param_sweep_trends_against_the_swept_key_without_verdicts(tmp_path):
     fig = plot_sweep(load_sweep(out).rows, x_key="load.torque_nm", name="torque")
     assert fig.axes[0].get_xlabel() == "load.torque_nm (N m)"
     assert figure_problems(fig, [TOPOLOGY.stage_sensor(1)], "torque") == []
+
+
+def test_report_command_on_a_sweep_whose_case_folder_was_removed(sweep_dir, tmp_path):
+    # The table still has the case's row; the figures and verdicts use the folders that are there.
+    copy = tmp_path / "copied"
+    shutil.copytree(sweep_dir, copy)
+    shutil.rmtree(copy / "case003_severity0.2")
+    assert commands.main(["report", str(copy)]) == 0
+    page = _page(copy / "report.html")
+    assert page.table_rows["cases"] == len(SEVERITIES) + 1
+    assert "Claim 1" in page.all_text and "at severity 0.1 (m/s^2)" in page.all_text
