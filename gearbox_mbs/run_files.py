@@ -11,6 +11,7 @@ import json
 import math
 import os
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -60,15 +61,23 @@ def write_run_directory(out_dir, result, config_data: dict, figures=True, kind="
         arrays.update(result.signals)
         np.savez_compressed(tmp / "result.npz", **arrays)
         write_json(tmp / "summary.json", result.summary)
-        from .reports import run_figures, write_run_report
-
-        pngs = run_figures(result) if figures else {}
-        for name, png in pngs.items():
-            (tmp / name).write_bytes(png)
-        config_text = (tmp / "config.toml").read_text()
-        write_run_report(tmp, result, config_text, pngs, name=out.name)
+        _write_figures_and_report(tmp, out.name, result, figures)
         commit_dir(tmp, out, flag, kind)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _write_figures_and_report(folder, name, result, figures):
+    """The run's PNG figures (when `figures`) and report.html into `folder`. A failure here is a
+    warning, not an error: the run's data files are the result and are kept."""
+    from .reports import run_figures, write_run_report
+
+    try:
+        pngs = run_figures(result) if figures else {}
+        for file_name, png in pngs.items():
+            (folder / file_name).write_bytes(png)
+        write_run_report(folder, result, (folder / "config.toml").read_text(), pngs, name=name)
+    except Exception as e:
+        warnings.warn(f"{name}: figures or report.html not written ({type(e).__name__}: {e})", stacklevel=2)

@@ -508,7 +508,7 @@ def longest_first(specs):
 def preload_case_modules():
     """Import what run_case needs (numpy, scipy, Exudyn, matplotlib and the model's modules), so
     that workers forked afterwards share them instead of each importing them again."""
-    from . import analysis, plots, run_files, simulation  # noqa: F401
+    from . import analysis, plots, reports, run_files, simulation  # noqa: F401
 
 
 def _make_pool(executor, jobs):

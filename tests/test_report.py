@@ -441,3 +441,15 @@ def test_report_command_on_a_sweep_whose_case_folder_was_removed(sweep_dir, tmp_
     page = _page(copy / "report.html")
     assert page.table_rows["cases"] == len(SEVERITIES) + 1
     assert "Claim 1" in page.all_text and "at severity 0.1 (m/s^2)" in page.all_text
+
+
+def test_a_figure_that_fails_leaves_the_run_written_with_a_warning(tmp_path, monkeypatch):
+    from gearbox_mbs import reports
+
+    def broken(run):
+        raise KeyError("housing_top_acc_x_m_s2")
+
+    monkeypatch.setattr(reports, "run_figures", broken)
+    with pytest.warns(UserWarning, match="figures or report.html not written"):
+        write_synthetic_run(tmp_path / "run", 0.1)
+    assert {"config.toml", "result.npz", "summary.json"} <= {p.name for p in (tmp_path / "run").iterdir()}
