@@ -1,4 +1,4 @@
-"""Run directories on disk: config.toml, result.npz, summary.json and the figures.
+"""Run directories on disk: config.toml, result.npz, summary.json, the figures and report.html.
 
 A run is written into a temporary sibling directory and renamed into place at the end, so an
 interrupted run never leaves a directory that looks complete; an earlier run at the same place
@@ -13,6 +13,7 @@ import json
 import math
 import os
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -77,13 +78,23 @@ def write_run_directory(out_dir, result, config_data: dict, figures=True, kind="
         arrays.update(getattr(result, "extra", {}))  # a variant's further coordinates (rigid3d: tilts)
         np.savez_compressed(tmp / "result.npz", **arrays)
         write_json(tmp / "summary.json", result.summary)
-        if figures and len(result.t) > 16:
-            from .plots import plot_spectrum, plot_time_signals
-
-            plot_time_signals(result, tmp / "time_signals.png")
-            plot_spectrum(result, tmp / "spectrum.png")
+        _write_figures_and_report(tmp, out.name, result, figures)
         commit_dir(tmp, out, flag, kind)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _write_figures_and_report(folder, name, result, figures):
+    """The run's PNG figures (when `figures`) and report.html into `folder`. A failure here is a
+    warning, not an error: the run's data files are the result and are kept."""
+    from .reports import run_figures, write_run_report
+
+    try:
+        pngs = run_figures(result) if figures else {}
+        for file_name, png in pngs.items():
+            (folder / file_name).write_bytes(png)
+        write_run_report(folder, result, (folder / "config.toml").read_text(), pngs, name=name)
+    except Exception as e:
+        warnings.warn(f"{name}: figures or report.html not written ({type(e).__name__}: {e})", stacklevel=2)

@@ -470,11 +470,11 @@ def run_sweep(
         write_sweep_csv(target / "sweep.csv", table.values(), extra)
         rows = sorted(table.values(), key=lambda r: r["case"])
         try:
-            from .sweep_plots import plot_sweep
+            from .reports import write_sweep_outputs
 
-            plot_sweep(rows, target / "sweep.png", x_key="severity")
+            write_sweep_outputs(target, name=out.name)
         except Exception as e:  # the table is the result; a figure that fails must not lose it
-            print(f"sweep: figure not drawn ({e})", file=sys.stderr)
+            print(f"sweep: figures or report.html not written ({type(e).__name__}: {e})", file=sys.stderr)
         if replacing:
             commit_dir(target, out, "--out", "sweep")
     except BaseException:
@@ -526,7 +526,7 @@ def longest_first(specs):
 def preload_case_modules():
     """Import what run_case needs (numpy, scipy, Exudyn, matplotlib and the model's modules), so
     that workers forked afterwards share them instead of each importing them again."""
-    from . import analysis, plots, run_files, simulation  # noqa: F401
+    from . import analysis, plots, reports, run_files, simulation  # noqa: F401
 
 
 def _make_pool(executor, jobs):

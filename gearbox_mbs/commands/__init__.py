@@ -12,7 +12,7 @@ import warnings
 
 from ..config import require_dynamics_sections
 from ..errors import ConfigError, SimulationFailed
-from . import bifurcation, campbell, mesh, runup, simulate, sweep, validate
+from . import bifurcation, campbell, mesh, report, runup, simulate, sweep, validate
 from .arguments import Parser
 
 COMMANDS = {
@@ -23,6 +23,7 @@ COMMANDS = {
     "campbell": campbell,
     "runup": runup,
     "bifurcation": bifurcation,
+    "report": report,
 }
 
 
@@ -49,7 +50,7 @@ def main(argv=None):
 def _main(argv):
     try:
         args = build_parser().parse_args(argv)
-        if args.command != "mesh":
+        if args.command not in ("mesh", "report"):
             # Before any work or output: a mesh-only config cannot be run.
             require_dynamics_sections(args.config, args.preset, args.command)
         return COMMANDS[args.command].run(args)
