@@ -40,7 +40,7 @@ from gearbox_mbs.claims import (
     study,
     trend,
 )
-from gearbox_mbs.config import SWEEP_SEVERITIES, load_config, preset_names
+from gearbox_mbs.config import MODEL_KINDS, SWEEP_SEVERITIES, load_config, preset_names
 from gearbox_mbs.errors import ConfigError
 from gearbox_mbs.output_dirs import (
     MARKER_NAME,
@@ -215,7 +215,9 @@ def _describe(st):
     lub_text = ", ".join(f"{k} = {v}" for k, v in lub.items()) or "defaults"
     same = "" if len(lubs) == 1 else " (the cases differ in [lubricant]: see their config.toml)"
     worn = st["worn_shaft"]
+    model = st["cases"][0]["summary"].get("model", {"kind": "lumped", "coordinates": 18}) if st["cases"] else {}
     return [
+        f"Model kind `{model.get('kind', 'lumped')}` ({model.get('coordinates', 18)} coordinates). "
         f"Sweep of {len(x)} cases, wear severities {', '.join(f'{v:g}' for v in x)}; wear model "
         f"`{wear.get('model', 'none')}` on the stage-{wear.get('stage', 1)} {wear.get('worn_gear', 'driven')} gear"
         + (f" (on the {TOPOLOGY.shaft_names[worn - 1]} shaft, fr{worn})" if worn else "")
@@ -544,10 +546,13 @@ def main(argv=None):
     p.add_argument("--severities", help="comma-separated severities of the sweep to run (default 0,0.04,...,0.2)")
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--jobs", type=int, default=None)
+    p.add_argument("--model", choices=MODEL_KINDS, help="multibody variant of the sweep (default: the preset's)")
     args = p.parse_args(argv)
     out = Path(args.out)
     created = False
     try:
+        if args.sweep and args.model:
+            raise ConfigError("--sweep and --model: give one (a sweep directory already fixes its model kind)")
         if args.sweep and args.preset:
             raise ConfigError("--sweep and --preset: give one (a sweep directory already fixes its preset)")
         if args.preset and args.preset not in preset_names():
@@ -572,7 +577,12 @@ def main(argv=None):
         if not args.sweep:
             rows = ok_rows(
                 run_sweep(
-                    preset=args.preset, severities=severities, duration_s=args.duration, jobs=args.jobs, out=sweep_dir
+                    preset=args.preset,
+                    severities=severities,
+                    duration_s=args.duration,
+                    jobs=args.jobs,
+                    model=args.model,
+                    out=sweep_dir,
                 )
             )
     except ConfigError as e:

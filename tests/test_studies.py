@@ -149,3 +149,13 @@ def test_paper_operating_point_simulates(tmp_path):
     assert peaks["1fm1"] == pytest.approx(59 * s["speeds_rpm"]["input"] / 60, rel=0.005)
     assert peaks["1fm2"] == pytest.approx(47 * s["speeds_rpm"]["intermediate"] / 60, rel=0.005)
     assert s["energy_balance_error"] < 1e-4
+
+
+def test_paper_figures_refuses_a_model_kind_with_an_existing_sweep(tmp_path):
+    """A sweep folder fixes its cases' model kind: --model beside --sweep is one line, exit 2,
+    and nothing is written."""
+    from studies.paper_figures import main
+
+    out = tmp_path / "figs"
+    assert main(["--sweep", str(tmp_path / "s"), "--model", "rigid3d", "--out", str(out)]) == 2
+    assert not out.exists()
