@@ -1,0 +1,155 @@
+"""Geometry of the housing: a parametric box meshed into 8-node hexahedra, or a mesh read from
+an Abaqus input file (docs/model.md, "Housing").
+
+The housing frame is the gearbox's: x along the shafts, y horizontal, z vertical (up), origin
+at the lower corner of the box, metres. Elements use Abaqus's C3D8 node order: nodes 1-4 the
+face at natural coordinate zeta = -1 counter-clockwise seen from +zeta, nodes 5-8 above them.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+# The corners of the reference hexahedron in C3D8 order (xi, eta, zeta).
+HEX8_CORNERS = np.array(
+    [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
+    dtype=float,
+)
+
+
+@dataclass(frozen=True)
+class HousingMesh:
+    """Nodes (n, 3) in m and hexahedra (e, 8) as 0-based node indices in C3D8 order."""
+
+    nodes: np.ndarray
+    elements: np.ndarray
+
+    @property
+    def dofs(self) -> int:
+        return 3 * len(self.nodes)
+
+
+def grid_lines(length_m, wall_m, element_size_m, through_m=()):
+    """Coordinates (m, sorted) of the grid planes along one edge of the box.
+
+    Planes at both outer faces and both inner wall faces, at every coordinate of `through_m`
+    (seat and foot centres, so that their patches hold nodes), the gaps between them divided
+    evenly into elements no longer than `element_size_m`. A `through_m` plane closer than a
+    quarter element to another is dropped: it would make a sliver element.
+    """
+    fixed = sorted({0.0, wall_m, length_m - wall_m, length_m})
+    for c in sorted(through_m):
+        if 0.0 < c < length_m and min(abs(c - f) for f in fixed) > 0.25 * element_size_m:
+            fixed = sorted([*fixed, float(c)])
+    lines = [fixed[0]]
+    for a, b in zip(fixed[:-1], fixed[1:]):
+        n = max(1, math.ceil((b - a) / element_size_m - 1e-9))
+        lines.extend(np.linspace(a, b, n + 1)[1:])
+    return np.array(lines)
+
+
+def box_housing_mesh(outer_m, wall_m, element_size_m, through_m=((), (), ())):
+    """A closed box housing (six walls of thickness `wall_m`) as a hexahedral mesh.
+
+    outer_m: (length x, width y, height z) of the outside, m; wall_m: wall thickness, m;
+    element_size_m: largest element edge, m; through_m: per axis, coordinates (m) the grid must
+    pass through (grid_lines). Each wall has at least one element through its thickness; the
+    elements' incompatible modes (housing_fe) carry the walls' bending.
+    """
+    outer = np.asarray(outer_m, dtype=float)
+    if outer.shape != (3,) or np.any(outer <= 0):
+        raise ValueError(f"outer_m = {outer_m!r}: allowed three lengths > 0 (m)")
+    if not 0 < wall_m < 0.5 * outer.min():
+        raise ValueError(f"wall_m = {wall_m!r}: allowed (0, half the smallest outer dimension) m")
+    if not element_size_m > 0:
+        raise ValueError(f"element_size_m = {element_size_m!r}: allowed > 0 m")
+    axes = [grid_lines(outer[k], wall_m, element_size_m, through_m[k]) for k in range(3)]
+    shape = tuple(len(a) for a in axes)
+    centres = [0.5 * (a[1:] + a[:-1]) for a in axes]
+    cx, cy, cz = np.meshgrid(*centres, indexing="ij")
+    inside = np.ones(cx.shape, dtype=bool)
+    for c, length in zip((cx, cy, cz), outer):
+        inside &= (c > wall_m) & (c < length - wall_m)
+    i, j, k = np.nonzero(~inside)
+    corners = HEX8_CORNERS.astype(int)
+    offsets = (corners + 1) // 2  # 0/1 per axis, C3D8 order
+    grid_index = np.ravel_multi_index(
+        (i[:, None] + offsets[:, 0], j[:, None] + offsets[:, 1], k[:, None] + offsets[:, 2]), shape
+    )
+    used, elements = np.unique(grid_index, return_inverse=True)
+    gx, gy, gz = np.unravel_index(used, shape)
+    nodes = np.column_stack([axes[0][gx], axes[1][gy], axes[2][gz]])
+    return HousingMesh(nodes, elements.reshape(-1, 8))
+
+
+def read_abaqus_inp(path, unit_m=1e-3):
+    """A hexahedral mesh from an Abaqus input file: `*NODE` lines `id, x, y, z` and
+    `*ELEMENT, TYPE=C3D8` lines `id, n1, ..., n8` (continuation lines allowed); other keywords
+    are skipped. Coordinates are multiplied by `unit_m` (m per file unit; 1e-3 for mm).
+    ValueError names the file and line of anything it cannot read."""
+    text = Path(path).read_text(encoding="utf-8")
+    nodes, elements, section, pending = {}, [], None, []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("**"):
+            continue
+        if line.startswith("*"):
+            if pending:
+                raise ValueError(f"{path}:{number}: element {pending[0]} has {len(pending) - 1} nodes, C3D8 needs 8")
+            keyword = line.split(",")[0].strip().upper()
+            options = {
+                k.strip().upper(): v.strip().upper()
+                for k, _, v in (part.partition("=") for part in line.split(",")[1:])
+            }
+            if keyword == "*NODE":
+                section = "node"
+            elif keyword == "*ELEMENT":
+                if options.get("TYPE") != "C3D8":
+                    raise ValueError(f"{path}:{number}: element type {options.get('TYPE')}: allowed C3D8")
+                section = "element"
+            else:
+                section = None
+            continue
+        if section is None:
+            continue
+        try:
+            values = [float(v) for v in re.split(r"[,\s]+", line.rstrip(",")) if v]
+        except ValueError:
+            raise ValueError(f"{path}:{number}: not a list of numbers: {line[:40]!r}") from None
+        if section == "node":
+            if len(values) < 4:
+                raise ValueError(f"{path}:{number}: a node needs id, x, y, z")
+            nodes[int(values[0])] = values[1:4]
+        else:
+            pending.extend(int(v) for v in values)
+            if len(pending) >= 9:
+                elements.append(pending[:9])
+                pending = pending[9:]
+    if pending:
+        raise ValueError(f"{path}: the last element has {len(pending) - 1} nodes, C3D8 needs 8")
+    if not nodes or not elements:
+        raise ValueError(f"{path}: no *NODE or no *ELEMENT, TYPE=C3D8 data")
+    ids = np.array(sorted(nodes))
+    position = {node_id: i for i, node_id in enumerate(ids)}
+    try:
+        connectivity = np.array([[position[n] for n in e[1:]] for e in elements])
+    except KeyError as missing:
+        raise ValueError(f"{path}: an element uses node {missing.args[0]}, which no *NODE defines") from None
+    return HousingMesh(np.array([nodes[i] for i in ids]) * unit_m, connectivity)
+
+
+def nodes_within(mesh: HousingMesh, centre_m, radius_m):
+    """Indices of the nodes within `radius_m` (m) of the point `centre_m` (3,) m."""
+    return np.nonzero(np.linalg.norm(mesh.nodes - np.asarray(centre_m), axis=1) <= radius_m)[0]
+
+
+def nearest_node(mesh: HousingMesh, point_m):
+    """(index, distance in m) of the node nearest `point_m` (3,) m."""
+    d = np.linalg.norm(mesh.nodes - np.asarray(point_m), axis=1)
+    i = int(np.argmin(d))
+    return i, float(d[i])
