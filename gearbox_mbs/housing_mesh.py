@@ -87,6 +87,20 @@ def box_housing_mesh(outer_m, wall_m, element_size_m, through_m=((), (), ())):
     return HousingMesh(nodes, elements.reshape(-1, 8))
 
 
+def block_mesh(size_m, divisions):
+    """A solid block (x, y, z edges `size_m` (3,) m) cut into `divisions` (3,) equal hexahedra
+    per edge: the geometry of the element checks (a cantilever, a bar)."""
+    axes = [np.linspace(0.0, float(a), int(n) + 1) for a, n in zip(size_m, divisions)]
+    shape = tuple(len(a) for a in axes)
+    i, j, k = (c.ravel() for c in np.meshgrid(*(np.arange(n - 1) for n in shape), indexing="ij"))
+    offsets = (HEX8_CORNERS.astype(int) + 1) // 2
+    elements = np.ravel_multi_index(
+        (i[:, None] + offsets[:, 0], j[:, None] + offsets[:, 1], k[:, None] + offsets[:, 2]), shape
+    )
+    gx, gy, gz = np.meshgrid(*axes, indexing="ij")
+    return HousingMesh(np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()]), elements)
+
+
 def read_abaqus_inp(path, unit_m=1e-3):
     """A hexahedral mesh from an Abaqus input file: `*NODE` lines `id, x, y, z` and
     `*ELEMENT, TYPE=C3D8` lines `id, n1, ..., n8` (continuation lines allowed); other keywords

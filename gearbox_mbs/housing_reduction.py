@@ -74,7 +74,8 @@ def rigid_link_matrix(mesh: HousingMesh, patches, clamped=()):
 @dataclass(frozen=True)
 class LinkedHousing:
     """The housing's FE model after the rigid links: M (kg), K (N/m) sparse (r, r) on the
-    remaining coordinates, T (3 n, r) back to the nodes, the first coordinate of each seat."""
+    remaining coordinates, T (3 n, r) back to the nodes; per seat its first coordinate and its
+    reference point (3,) m."""
 
     mesh: HousingMesh
     mass: sp.csr_matrix
@@ -82,6 +83,7 @@ class LinkedHousing:
     link: sp.csr_matrix
     seat_start: dict
     seat_names: tuple
+    seat_points_m: dict
 
 
 def linked_housing(mesh, material, seats, feet, mount_stiffness_n_m=None):
@@ -102,7 +104,8 @@ def linked_housing(mesh, material, seats, feet, mount_stiffness_n_m=None):
             for c in range(3):
                 stiffness[start[foot.name] + c, start[foot.name] + c] += mount_stiffness_n_m
     seat_start = {s.name: start[s.name] for s in seats}
-    return LinkedHousing(mesh, mass, stiffness.tocsr(), t, seat_start, tuple(s.name for s in seats))
+    points = {s.name: s.point_m for s in seats}
+    return LinkedHousing(mesh, mass, stiffness.tocsr(), t, seat_start, tuple(s.name for s in seats), points)
 
 
 @dataclass(frozen=True)

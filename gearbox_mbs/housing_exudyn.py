@@ -1,0 +1,97 @@
+"""The reduced housing in an Exudyn system: one ObjectGenericODE2 holding the Craig-Bampton
+mass, stiffness and damping over the seats' nodes and a node of the modal amplitudes
+(docs/exudyn_notes.md, "Housing"). ObjectFFRFreducedOrder is not used: with its frame held by
+constraints it gave wrong accelerations under RK44 without an error.
+
+Each seat is a NodeRigidBodyRxyz at the seat's centre, so a bearing attaches to it with a
+MarkerNodeRigid like to any rigid body; its 6 coordinates are the seat's displacement (m) and
+its small rotation (rad, Tait-Bryan angles, equal to the rotation vector to first order, which
+is all a linear housing needs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from exudyn.itemInterface import MarkerNodeRigid, NodeGenericODE2, NodeRigidBodyRxyz, ObjectGenericODE2
+
+from .exudyn_import import exu
+from .housing_reduction import ReducedHousing
+
+
+@dataclass(frozen=True)
+class ExudynHousing:
+    """Exudyn numbers of the housing: `seat_nodes` and `seat_markers` {seat name: number}, the
+    modal node (None without modes) and the GenericODE2 object; `nodes` in coordinate order."""
+
+    seat_nodes: dict
+    seat_markers: dict
+    modal_node: int | None
+    body: int
+    nodes: tuple
+
+
+def add_housing(mbs, reduced: ReducedHousing, name="housing") -> ExudynHousing:
+    """Add `reduced` to `mbs` at rest in its reference configuration (seat points from the
+    linked model, housing frame = Exudyn's global frame)."""
+    seat_nodes, seat_markers = {}, {}
+    points = reduced.linked.seat_points_m
+    for seat in reduced.seat_names:
+        node = mbs.AddNode(
+            NodeRigidBodyRxyz(
+                name=f"{name}_seat_{seat}",
+                referenceCoordinates=[*map(float, points[seat]), 0.0, 0.0, 0.0],
+                initialCoordinates=[0.0] * 6,
+                initialVelocities=[0.0] * 6,
+            )
+        )
+        seat_nodes[seat] = node
+        seat_markers[seat] = mbs.AddMarker(MarkerNodeRigid(nodeNumber=node))
+    n_modes = reduced.mass.shape[0] - reduced.interface_coordinates
+    modal = None
+    if n_modes:
+        modal = mbs.AddNode(
+            NodeGenericODE2(
+                name=f"{name}_modes",
+                numberOfODE2Coordinates=n_modes,
+                referenceCoordinates=[0.0] * n_modes,
+                initialCoordinates=[0.0] * n_modes,
+                initialCoordinates_t=[0.0] * n_modes,
+            )
+        )
+    nodes = (*seat_nodes.values(), *(() if modal is None else (modal,)))
+    body = mbs.AddObject(
+        ObjectGenericODE2(
+            name=f"{name}_body",
+            nodeNumbers=list(nodes),
+            massMatrix=np.ascontiguousarray(reduced.mass),
+            stiffnessMatrix=np.ascontiguousarray(reduced.stiffness),
+            dampingMatrix=np.ascontiguousarray(reduced.damping),
+        )
+    )
+    return ExudynHousing(seat_nodes, seat_markers, modal, body, nodes)
+
+
+def housing_coordinates(mbs, housing: ExudynHousing):
+    """Indices (n,) of the housing's reduced coordinates in Exudyn's ODE2 vector, in the
+    reduced model's order (call after mbs.Assemble())."""
+    index = []
+    for node in housing.nodes:
+        start = mbs.GetNodeODE2Index(node)
+        count = len(mbs.GetNodeOutput(node, exu.OutputVariableType.Coordinates))
+        index.extend(range(start, start + count))
+    return np.array(index)
+
+
+def housing_energy(reduced: ReducedHousing, q, v):
+    """(strain J, kinetic J) of the housing, mounts included, at reduced coordinates `q` and
+    rates `v` (..., n): 1/2 q K q and 1/2 v M v."""
+    strain = 0.5 * np.einsum("...i,ij,...j->...", q, reduced.stiffness, q)
+    kinetic = 0.5 * np.einsum("...i,ij,...j->...", v, reduced.mass, v)
+    return strain, kinetic
+
+
+def housing_dissipation_power(reduced: ReducedHousing, v):
+    """Power (W) the housing's modal damping dissipates at rates `v` (..., n): v C v."""
+    return np.einsum("...i,ij,...j->...", v, reduced.damping, v)
