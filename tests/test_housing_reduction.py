@@ -1,0 +1,99 @@
+"""The Craig-Bampton housing against the unreduced finite-element model of the same geometry
+(docs/checks.md, "Housing reduction")."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gearbox_mbs.housing_model import Accelerometer, accelerometer_matrix, housing_mesh, reduced_housing
+from gearbox_mbs.housing_reduction import (
+    RigidPatch,
+    full_natural_frequencies_hz,
+    natural_frequencies_hz,
+    rigid_link_matrix,
+)
+from tests.housing_cases import small_housing_spec
+
+
+@pytest.mark.parametrize("mount_stiffness_n_m", [None, 1e8], ids=["fixed_feet", "elastic_mounts"])
+def test_reduced_modes_within_2_percent_of_the_full_eigensolve(mount_stiffness_n_m):
+    # The seats free (their 6 coordinates kept, nothing attached): the housing's own modes on
+    # its feet, the reduction's weakest case. The reference is the full sparse eigenproblem of
+    # the same linked model (scipy eigsh, shift-invert), so the only difference is the
+    # truncation to 20 fixed-interface modes. Tolerance 2 % on the lowest 10 (the issue's).
+    spec = small_housing_spec(mount_stiffness_n_m=mount_stiffness_n_m)
+    reduced = reduced_housing(spec)
+    full = full_natural_frequencies_hz(reduced.linked, 10)
+    mine = natural_frequencies_hz(reduced.mass, reduced.stiffness, 10)
+    assert np.max(np.abs(mine / full - 1)) < 0.02
+    assert np.all(mine >= full * (1 - 1e-9))  # a Ritz reduction only ever stiffens
+
+
+def test_more_modes_converge_on_the_full_solve():
+    few, many = (reduced_housing(small_housing_spec(max_modes=n)) for n in (6, 30))
+    full = full_natural_frequencies_hz(many.linked, 8)
+    error = [np.max(natural_frequencies_hz(r.mass, r.stiffness, 8) / full - 1) for r in (few, many)]
+    assert error[1] < error[0]
+    assert error[1] < 0.005
+
+
+def test_cutoff_frequency_limits_the_modes():
+    reduced = reduced_housing(small_housing_spec(max_modes=30, cutoff_hz=2000.0))
+    assert 0 < len(reduced.fixed_interface_hz) < 30
+    assert reduced.fixed_interface_hz.max() <= 2000.0
+    assert reduced.mass.shape == (36 + len(reduced.fixed_interface_hz),) * 2
+
+
+def test_modal_damping_ratio_of_every_mode():
+    spec = small_housing_spec()
+    reduced = reduced_housing(spec)
+    w2, phi = np.linalg.eig(np.linalg.solve(reduced.mass, reduced.stiffness))
+    phi = np.real(phi[:, np.argsort(np.real(w2))[:5]])
+    omega = np.sqrt(np.sort(np.real(w2))[:5])
+    modal_c = np.diag(phi.T @ reduced.damping @ phi) / np.diag(phi.T @ reduced.mass @ phi)
+    assert modal_c / (2 * omega) == pytest.approx(np.full(5, spec.damping_ratio), rel=1e-6)
+
+
+def test_rigid_seat_moves_its_patch_rigidly():
+    # A unit rotation about x of a seat's reference point: every tied node moves by
+    # theta x (x - x_ref), perpendicular to its arm, by the arm's length.
+    spec = small_housing_spec()
+    mesh = housing_mesh(spec)
+    seat = spec.seats[0]
+    nodes = np.nonzero(np.linalg.norm(mesh.nodes - seat.point_m, axis=1) <= seat.radius_m)[0]
+    link, start = rigid_link_matrix(mesh, [RigidPatch(seat.name, nodes, np.array(seat.point_m))])
+    q = np.zeros(link.shape[1])
+    q[start[seat.name] + 3] = 1e-3
+    u = (link @ q).reshape(-1, 3)[nodes]
+    arm = mesh.nodes[nodes] - seat.point_m
+    assert np.allclose(u, 1e-3 * np.cross([1.0, 0.0, 0.0], arm), atol=1e-15)
+    assert np.allclose((link @ q).reshape(-1, 3)[np.setdiff1d(np.arange(len(mesh.nodes)), nodes)], 0.0)
+
+
+def test_accelerometer_rows_are_the_mode_shapes_at_its_node():
+    spec = small_housing_spec()
+    reduced = reduced_housing(spec)
+    names, matrix = accelerometer_matrix(reduced, spec.accelerometers)
+    assert names[:3] == [f"housing_{spec.seats[0].name}_acc_{a}_m_s2" for a in ("y", "z", "x")]
+    assert matrix.shape == (3 * len(spec.accelerometers), reduced.mass.shape[0])
+    # A rigid vertical translation of every seat with the modes at rest moves a sensor on the
+    # end wall vertically by about as much (the constraint modes carry the wall along).
+    q = np.zeros(reduced.mass.shape[0])
+    q[2 : reduced.interface_coordinates : 6] = 1.0
+    signal = matrix @ q
+    assert signal[1] == pytest.approx(1.0, abs=0.2)
+
+
+def test_far_accelerometer_refused_by_name():
+    spec = small_housing_spec()
+    reduced = reduced_housing(spec)
+    with pytest.raises(ValueError, match="accelerometers: floating at"):
+        accelerometer_matrix(reduced, [Accelerometer("floating", (0.15, 0.18, 0.19), ("z",))])
+
+
+def test_seat_patch_too_small_refused():
+    spec = small_housing_spec()
+    tiny = type(spec.seats[0])(spec.seats[0].name, spec.seats[0].point_m, 1e-4)
+    with pytest.raises(ValueError, match=f"{tiny.name} ties"):
+        reduced_housing(replace(spec, seats=(tiny, *spec.seats[1:])))
