@@ -28,6 +28,7 @@ from user_forces.tooth_compliance import tooth_root_geometry
 from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 
 from .errors import ConfigError
+from .housing_config import housing_spec, parse_housing
 
 DEFAULT_PRESET = "wind_turbine_rig"
 GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
@@ -307,6 +308,7 @@ class GearboxConfig:
     lubricant: LubricantConfig | None = None
     wear: WearConfig | None = None
     solver: SolverConfig | None = None
+    housing: object = None  # housing_config.HousingConfig; None without a [housing] section
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -546,6 +548,11 @@ def parse_config(data: dict) -> GearboxConfig:
         )
         so.finish()
         check_record_length(solver.duration_s, solver.settle_time_s, solver.sample_rate_hz)
+    housing = None
+    if "housing" in data:
+        housing = parse_housing(root.table("housing"))
+        if len(stages) == 2:
+            housing_spec(housing, stages)  # refuses default seats that do not fit, unknown stage sensors
     root.finish()
     return GearboxConfig(
         material,
@@ -557,6 +564,7 @@ def parse_config(data: dict) -> GearboxConfig:
         lubricant,
         wear,
         solver,
+        housing,
         source=copy.deepcopy(data),
     )
 

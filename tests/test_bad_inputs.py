@@ -97,6 +97,11 @@ def _duplicate_shaft_name(data):
     data["shaft"][1]["name"] = "input"
 
 
+def _housing(**section):
+    """An edit giving the preset the `[housing]` section `section`."""
+    return _set(("housing",), section)
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -167,6 +172,50 @@ CONFIG_CASES = [
     ("teeth-missing", _delete(D1 + ("teeth",)), "stage[0].driver.teeth"),
     # Accepted by the geometry (above the undercut limit) but the mate's tip reaches the fillet.
     ("form-circle-interference", _set(("stage", 1, "driver", "profile_shift"), -1.0), "stage[1].driven.profile_shift"),
+    ("housing-enabled-number", _housing(enabled=1), "housing.enabled"),
+    ("housing-length-tiny", _housing(length_mm=1.0), "housing.length_mm"),
+    ("housing-wall-too-thick", _housing(wall_thickness_mm=200.0), "housing.wall_thickness_mm"),
+    ("housing-element-too-small", _housing(element_size_mm=1.0), "housing.element_size_mm"),
+    ("housing-modes-fraction", _housing(modes=2.5), "housing.modes"),
+    ("housing-cutoff-zero", _housing(mode_cutoff_hz=0.0), "housing.mode_cutoff_hz"),
+    ("housing-damping-one", _housing(modal_damping_ratio=1.0), "housing.modal_damping_ratio"),
+    ("housing-mounts-unknown", _housing(mounts="rubber"), "housing.mounts"),
+    (
+        "housing-mount-stiffness-tiny",
+        _housing(mounts="elastic", mount_stiffness_n_m=1.0),
+        "housing.mount_stiffness_n_m",
+    ),
+    ("housing-material-nan", _housing(youngs_modulus_gpa=NAN), "housing.youngs_modulus_gpa"),
+    ("housing-mesh-file-missing", _housing(mesh_file="no_such.inp"), "housing.mesh_file"),
+    # Combined: the shafts' seats (centre distances plus walls and seat radii) do not fit the box.
+    ("housing-box-too-small-for-seats", _housing(width_mm=150.0), "housing.width_mm"),
+    ("housing-unknown-key", _housing(lenght_mm=300.0), "housing.lenght_mm"),
+    (
+        "housing-accelerometer-outside",
+        _housing(accelerometer=[{"name": "a", "position_mm": [0, 0, 900]}]),
+        "housing.accelerometer[0].position_mm",
+    ),
+    (
+        "housing-accelerometer-axes",
+        _housing(accelerometer=[{"name": "a", "position_mm": [0, 0, 0], "axes": ["r"]}]),
+        "housing.accelerometer[0].axes",
+    ),
+    (
+        "housing-accelerometer-name",
+        _housing(accelerometer=[{"name": "a b", "position_mm": [0, 0, 0]}]),
+        "housing.accelerometer[0].name",
+    ),
+    (
+        "housing-seat-position-short",
+        _housing(seat=[{"name": "s", "position_mm": [0, 0]}]),
+        "housing.seat[0].position_mm",
+    ),
+    (
+        "housing-foot-radius-zero",
+        _housing(foot=[{"name": "f", "position_mm": [0, 0, 0], "radius_mm": 0.0}]),
+        "housing.foot[0].radius_mm",
+    ),
+    ("housing-stage-sensor-unknown", _housing(stage1_sensor="gear9_acc"), "housing.stage1_sensor"),
 ]
 
 
