@@ -95,3 +95,15 @@ def housing_energy(reduced: ReducedHousing, q, v):
 def housing_dissipation_power(reduced: ReducedHousing, v):
     """Power (W) the housing's modal damping dissipates at rates `v` (..., n): v C v."""
     return np.einsum("...i,ij,...j->...", v, reduced.damping, v)
+
+
+def housing_accelerations(reduced: ReducedHousing, q, v, seat_loads):
+    """Accelerations (..., n) of the reduced coordinates from stored states: M^-1 (f - K q - C v).
+
+    q, v (..., n) reduced coordinates and rates; seat_loads (..., 6 s): the forces (N) and
+    moments (N m) the bearings put on the seats, 6 per seat in seat order (x, y, z, then about
+    x, y, z). The modes take no external load: the bearings act on the seats only.
+    """
+    rhs = -(q @ reduced.stiffness.T) - v @ reduced.damping.T
+    rhs[..., : reduced.interface_coordinates] += seat_loads
+    return np.linalg.solve(reduced.mass, rhs.reshape(-1, rhs.shape[-1]).T).T.reshape(rhs.shape)

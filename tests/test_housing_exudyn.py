@@ -7,7 +7,13 @@ import pytest
 from exudyn.itemInterface import LoadForceVector, SensorNode
 
 from gearbox_mbs.exudyn_import import exu
-from gearbox_mbs.housing_exudyn import add_housing, housing_coordinates, housing_dissipation_power, housing_energy
+from gearbox_mbs.housing_exudyn import (
+    add_housing,
+    housing_accelerations,
+    housing_coordinates,
+    housing_dissipation_power,
+    housing_energy,
+)
 from gearbox_mbs.housing_model import accelerometer_matrix, reduced_housing
 from gearbox_mbs.housing_reduction import natural_frequencies_hz
 from tests.housing_cases import small_housing_spec
@@ -131,3 +137,15 @@ def test_energy_balance_of_the_shaken_housing(shaken):
     stored = strain + kinetic + integral(loss)
     assert work[-1] > 0
     assert np.max(np.abs(work - stored)) < 0.005 * np.max(np.abs(work))
+
+
+def test_accelerations_from_stored_states_equal_exudyns(shaken):
+    # The output path the gearbox uses (accelerations afterwards from q, v and the seat loads,
+    # no end-of-step evaluation) against Exudyn's own end-of-step accelerations; 1e-8 of the
+    # largest: the same equations, rounding only.
+    reduced, t = shaken["reduced"], shaken["t"]
+    loads = np.zeros((len(t), reduced.interface_coordinates))
+    loads[:, 2] = FORCE_N * np.sin(shaken["omega"] * t)
+    mine = housing_accelerations(reduced, shaken["q"], shaken["v"], loads)
+    exudyn = shaken["a"]
+    assert np.max(np.abs(mine[1:] - exudyn[1:])) < 1e-8 * np.max(np.abs(exudyn))
