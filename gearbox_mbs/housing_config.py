@@ -85,7 +85,10 @@ def _name(t, used_names):
     return name
 
 
-def _places(tables, outer_m, default_radius_m):
+def _places(tables, outer_m, default_radius_m, gears=False):
+    """Seats (with `gears`: each names the gear whose bearing it holds, every gear once) or feet."""
+    from .config import GEAR_NAMES  # config imports this module: its names only once it is loaded
+
     out, names = [], set()
     for t in tables:
         out.append(
@@ -93,9 +96,18 @@ def _places(tables, outer_m, default_radius_m):
                 _name(t, names),
                 _point(t, "position_mm", outer_m),
                 t.number("radius_mm", default_radius_m * 1e3, low=1.0, high=2000.0) * 1e-3,
+                t.choice("gear", None, GEAR_NAMES) if gears else None,
             )
         )
         t.finish()
+    if gears and out:
+        held = [s.gear for s in out]
+        for gear in GEAR_NAMES:
+            if held.count(gear) != 1:
+                raise ConfigError(
+                    f"[[housing.seat]] gear: {gear} is held by {held.count(gear)} seats; allowed each of "
+                    f"{', '.join(GEAR_NAMES)} in exactly one seat"
+                )
     return tuple(out) if out else None
 
 
@@ -168,7 +180,7 @@ def parse_housing(t) -> HousingConfig:
         mounts=mounts,
         mount_stiffness_n_m=t.number("mount_stiffness_n_m", 1e8, low=1e3, high=1e13),
         seat_radius_m=seat_radius,
-        seats=_places(t.array_of_tables("seat"), outer, seat_radius),
+        seats=_places(t.array_of_tables("seat"), outer, seat_radius, gears=True),
         feet=_places(t.array_of_tables("foot"), outer, foot_radius),
         foot_radius_m=foot_radius,
         foot_inset_m=t.number("foot_inset_mm", 40.0, low=0.0, high=0.5e3 * min(outer[:2])) * 1e-3,

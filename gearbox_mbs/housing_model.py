@@ -20,12 +20,14 @@ AXES = ("x", "y", "z")
 
 @dataclass(frozen=True)
 class Seat:
-    """A bearing seat: `point_m` (3,) m the seat's centre (its reference point), `radius_m` m
-    the radius of the patch of wall nodes tied to it (the bearing's outer ring, rigid)."""
+    """A bearing seat (or a foot): `point_m` (3,) m the seat's centre (its reference point),
+    `radius_m` m the radius of the patch of wall nodes tied to it (the bearing's outer ring,
+    rigid); `gear` the gear (gear1 .. gear4) whose bearing sits in it (None for a foot)."""
 
     name: str
     point_m: tuple
     radius_m: float
+    gear: str | None = None
 
 
 @dataclass(frozen=True)
@@ -118,13 +120,25 @@ def accelerometer_matrix(reduced: ReducedHousing, accelerometers):
     return names, np.array(rows).reshape(len(rows), -1)
 
 
+# Where each gear's bearing sits by default: its shaft's seat in the end wall next to its stage
+# (stage 1 in front, stage 2 at the rear), so that each shaft is held in both walls where it
+# carries gears on both stages.
+GEAR_SEATS = {
+    "gear1": ("input", "front"),
+    "gear2": ("intermediate", "front"),
+    "gear3": ("intermediate", "rear"),
+    "gear4": ("output", "rear"),
+}
+
+
 def default_seats(shaft_centres_m, length_m, wall_m, radius_m):
-    """Two seats per shaft, one in each end wall: `shaft_centres_m` {shaft name: (y, z) m};
-    seats named `<shaft>_front` (x = wall_m / 2) and `<shaft>_rear`, radius `radius_m` m."""
+    """One seat per gear bearing (GEAR_SEATS), named `<shaft>_<front|rear>`, in the front
+    (x = wall_m / 2) or rear (x = length_m - wall_m / 2) end wall at its shaft's centre;
+    `shaft_centres_m` {shaft name: (y, z) m}; radius `radius_m` m."""
+    x = {"front": 0.5 * wall_m, "rear": length_m - 0.5 * wall_m}
     return tuple(
-        Seat(f"{name}_{side}", (x, float(y), float(z)), radius_m)
-        for name, (y, z) in shaft_centres_m.items()
-        for side, x in (("front", 0.5 * wall_m), ("rear", length_m - 0.5 * wall_m))
+        Seat(f"{shaft}_{side}", (x[side], *map(float, shaft_centres_m[shaft])), radius_m, gear)
+        for gear, (shaft, side) in GEAR_SEATS.items()
     )
 
 

@@ -9,7 +9,8 @@ SHAFT_CENTRES_M = {"input": (0.09, 0.12), "intermediate": (0.205, 0.12), "output
 
 
 def small_housing_spec(element_size_m=0.04, mount_stiffness_n_m=None, max_modes=20, cutoff_hz=1e5):
-    """The box with 6 seats (3 shafts, 2 end walls), 4 feet and the default accelerometers."""
+    """The box with the 4 default seats (one per gear bearing), 4 feet and the default
+    accelerometers."""
     seats = default_seats(SHAFT_CENTRES_M, OUTER_M[0], WALL_M, 0.04)
     return HousingSpec(
         OUTER_M,

@@ -217,6 +217,12 @@ CONFIG_CASES = [
         "housing.foot[0].radius_mm",
     ),
     ("housing-stage-sensor-unknown", _housing(stage1_sensor="gear9_acc"), "housing.stage1_sensor"),
+    ("housing-seat-gear-missing", _housing(seat=[{"name": "s", "position_mm": [0, 90, 120]}]), "housing.seat[0].gear"),
+    (
+        "housing-seat-gear-twice",
+        _housing(seat=[{"name": f"s{i}", "position_mm": [0, 90, 120], "gear": "gear1"} for i in range(4)]),
+        "[[housing.seat]] gear",
+    ),
 ]
 
 

@@ -23,14 +23,15 @@ def test_default_seats_follow_the_centre_distances():
     config = _config(enabled=True)
     spec = housing_spec(config.housing, config.stages)
     seats = {s.name: np.array(s.point_m) for s in spec.seats}
-    assert len(seats) == 6 and len(spec.feet) == 4 and len(spec.accelerometers) == 6
+    assert len(seats) == 4 and len(spec.feet) == 4 and len(spec.accelerometers) == 4
+    assert [s.gear for s in spec.seats] == ["gear1", "gear2", "gear3", "gear4"]
     a1, a2 = (s.geometry.center_distance_m for s in config.stages)
     # Stage 1's line of centres at 0 deg (horizontal, housing y), stage 2's at 90 deg (up, z).
     step1 = seats["intermediate_front"] - seats["input_front"]
-    step2 = seats["output_front"] - seats["intermediate_front"]
+    step2 = seats["output_rear"] - seats["intermediate_rear"]
     assert step1 == pytest.approx([0.0, a1, 0.0], abs=1e-12)
     assert step2 == pytest.approx([0.0, 0.0, a2], abs=1e-12)
-    assert seats["input_rear"][0] == pytest.approx(0.3 - 0.0075)
+    assert seats["intermediate_rear"][0] == pytest.approx(0.3 - 0.0075)
     assert stage_sensors(config.housing, spec) == (
         "housing_intermediate_front_acc_z_m_s2",
         "housing_intermediate_rear_acc_z_m_s2",

@@ -42,7 +42,8 @@ def test_cutoff_frequency_limits_the_modes():
     reduced = reduced_housing(small_housing_spec(max_modes=30, cutoff_hz=2000.0))
     assert 0 < len(reduced.fixed_interface_hz) < 30
     assert reduced.fixed_interface_hz.max() <= 2000.0
-    assert reduced.mass.shape == (36 + len(reduced.fixed_interface_hz),) * 2
+    assert reduced.mass.shape == (reduced.interface_coordinates + len(reduced.fixed_interface_hz),) * 2
+    assert reduced.interface_coordinates == 6 * len(reduced.seat_names)
 
 
 def test_modal_damping_ratio_of_every_mode():
