@@ -446,15 +446,16 @@ def _te(model, mesh, q):
     return float(mesh.kinematics.transmission_error(coords))
 
 
-def linearized_matrices(plant: GearboxPlant):
-    """(M, K, C) (n x n, SI) of the rigid3d gearbox linearized at its initial state, each mesh
+def linearized_matrices(plant: GearboxPlant, build=None):
+    """(M, K, C) (n x n, SI) of the rigid3d gearbox (as `build`, default build_rigid3d_gearbox,
+    makes it: the housed gearbox passes its own) linearized at its initial state, each mesh
     at its table's largest stiffness (what the RK4 step is taken against, as for the lumped
     model): Exudyn's ComputeLinearizedSystem of the system without meshes (bodies, bearings,
     shafts, the motor's and load's slopes), plus k_max g g^T and c g g^T per mesh, g its TE
     gradient through the adapter (`te_gradients`)."""
     from exudyn.solver import ComputeLinearizedSystem
 
-    support = build_rigid3d_gearbox(plant, None, meshes=False)
+    support = (build or build_rigid3d_gearbox)(plant, None, meshes=False)
     m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
     for mesh, g in zip(plant.meshes, te_gradients(support)):
         k = k + mesh.stage_mesh.table.loaded_stiffness_n_m.max() * np.outer(g, g)
@@ -462,9 +463,9 @@ def linearized_matrices(plant: GearboxPlant):
     return m, k, c
 
 
-def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
+def linearized_system_matrix(plant: GearboxPlant, build=None) -> np.ndarray:
     """First-order matrix [[0, I], [-M^-1 K, -M^-1 C]] (2n, 2n) of `linearized_matrices`."""
-    m, k, c = linearized_matrices(plant)
+    m, k, c = linearized_matrices(plant, build)
     n = len(m)
     inv = np.linalg.inv(m)
     return np.block([[np.zeros((n, n)), np.eye(n)], [-inv @ k, -inv @ c]])

@@ -29,7 +29,9 @@ class ModelOutputs:
     `kinetic_energy_j` (n,) or None (then 1/2 m v^2 of the diagonal plant masses);
     `extra_stored_j`, `extra_loss_w` (n,) or None: stored energy and dissipated power of the
     variant's elements beyond the lumped bearings and shafts; `extra`: further coordinates kept
-    in the result, name (with unit) -> (n, k) array."""
+    in the result, name (with unit) -> (n, k) array; `signals`: further output signals, name
+    (with unit) -> (n,) array (the housing accelerometers); `stage_sensors`: the (stage 1,
+    stage 2) signals for spectra when not the gear-centre ones."""
 
     t: np.ndarray
     q: np.ndarray
@@ -41,11 +43,19 @@ class ModelOutputs:
     extra_stored_j: np.ndarray | None = None
     extra_loss_w: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
+    signals: dict = field(default_factory=dict)
+    stage_sensors: tuple | None = None
 
     def select(self, mask) -> ModelOutputs:
         """The same outputs at the samples `mask` selects (boolean or index array)."""
-        pick = {k: (None if x is None else x[mask]) for k, x in vars(self).items() if k != "extra"}
-        return ModelOutputs(**pick, extra={k: x[mask] for k, x in self.extra.items()})
+        named = ("extra", "signals", "stage_sensors")
+        pick = {k: (None if x is None else x[mask]) for k, x in vars(self).items() if k not in named}
+        return ModelOutputs(
+            **pick,
+            extra={k: x[mask] for k, x in self.extra.items()},
+            signals={k: x[mask] for k, x in self.signals.items()},
+            stage_sensors=self.stage_sensors,
+        )
 
 
 @dataclass(frozen=True)
@@ -87,15 +97,17 @@ def _lumped_outputs(model):
 
 
 def _rigid3d_build(plant, output_period_s):
+    from .gearbox_housing import build_housed_gearbox, has_housing
     from .gearbox_rigid3d import build_rigid3d_gearbox
 
-    return build_rigid3d_gearbox(plant, output_period_s)
+    return (build_housed_gearbox if has_housing(plant) else build_rigid3d_gearbox)(plant, output_period_s)
 
 
 def _rigid3d_linearized(plant):
-    from .gearbox_rigid3d import linearized_system_matrix
+    from . import gearbox_housing, gearbox_rigid3d
 
-    return linearized_system_matrix(plant)
+    variant = gearbox_housing if gearbox_housing.has_housing(plant) else gearbox_rigid3d
+    return variant.linearized_system_matrix(plant)
 
 
 def _rigid3d_outputs(model):
@@ -104,6 +116,12 @@ def _rigid3d_outputs(model):
     states = model.stored_states()
     mesh_q, mesh_v = mesh_point_states(model, states)
     stored, loss = tilt_energy_terms(model, states)
+    signals, stage_sensors = {}, None
+    if getattr(model, "housing", None) is not None:
+        from .gearbox_housing import housing_outputs
+
+        signals, housing_stored, housing_loss = housing_outputs(model, states)
+        stored, loss, stage_sensors = stored + housing_stored, loss + housing_loss, model.housing.stage_sensors
     return ModelOutputs(
         states.t,
         states.q,
@@ -115,6 +133,8 @@ def _rigid3d_outputs(model):
         stored,
         loss,
         {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
+        signals,
+        stage_sensors,
     )
 
 

@@ -568,7 +568,7 @@ def _partial_result(plant, out: ModelOutputs, wall, settle_s):
 def _signals(plant, out: ModelOutputs, meshes=None):
     """The named sensors of ModelOutputs `out` (`sensor_signals` on its mesh-point states)."""
     meshes = mesh_signals(plant, out.mesh_q, out.mesh_v) if meshes is None else meshes
-    return sensor_signals(plant, out.q, out.v, meshes, out.accelerations)
+    return {**sensor_signals(plant, out.q, out.v, meshes, out.accelerations), **out.signals}
 
 
 def _result(plant, out: ModelOutputs, fs, window, wall, limit, freqs):
@@ -598,7 +598,7 @@ def _result(plant, out: ModelOutputs, fs, window, wall, limit, freqs):
     signals = {k: x[keep] for k, x in signals.items()}
     t, q, v = t[keep], q[keep], v[keep]
     extra = {k: x[::OVERSAMPLING][keep] for k, x in out.extra.items()}
-    summary = summarize(plant, t, signals, v, power, fs)
+    summary = summarize(plant, t, signals, v, power, fs, out.stage_sensors, tuple(out.signals))
     summary.update(
         wall_time_s=wall,
         stability_limit_s=limit,
@@ -609,9 +609,15 @@ def _result(plant, out: ModelOutputs, fs, window, wall, limit, freqs):
     return SimulationResult(t, signals, q, v, summary, plant, extra=extra)
 
 
-def summarize(plant, t, signals, v, power, fs):
-    """summary.json contents for a run (see README); `power` from power_balance."""
+def summarize(plant, t, signals, v, power, fs, stage_sensors=None, extra_sensors=()):
+    """summary.json contents for a run (see README); `power` from power_balance;
+    `stage_sensors` the (stage 1, stage 2) signals read for the spectra (default the
+    topology's gear-centre sensors); `extra_sensors` the variant's further signals (the
+    housing accelerometers), listed after the topology's."""
     topo = plant.topology
+    if stage_sensors is None:
+        stage_sensors = tuple(topo.stage_sensor(stage) for stage in topo.stages)
+    sensors = [*topo.sensor_names, *extra_sensors]
     w_in, w_mid, w_out = (float(np.mean(v[:, j])) for j in topo.shaft_speed_coordinates)
     fr = {1: w_in / (2 * math.pi), 2: w_mid / (2 * math.pi), 3: w_out / (2 * math.pi)}
     fm = {
@@ -620,7 +626,7 @@ def summarize(plant, t, signals, v, power, fs):
     peaks = []
     if len(t) > 16:
         for stage in topo.stages:
-            sensor = topo.stage_sensor(stage)
+            sensor = stage_sensors[stage - 1]
             f, amp = analysis.amplitude_spectrum(signals[sensor], fs)
             with warnings.catch_warnings():
                 # Short records blur the input-shaft sidebands; README says how long is enough.
@@ -639,8 +645,9 @@ def summarize(plant, t, signals, v, power, fs):
     t_d, t_l = float(np.mean(signals["driver_torque_nm"])), float(np.mean(signals["load_torque_nm"]))
     return {
         "status": "ok",
-        "sensors": list(topo.sensor_names),
-        "sensor_units": {s: next(u for suffix, u in UNIT_SUFFIXES if s.endswith(suffix)) for s in topo.sensor_names},
+        "sensors": sensors,
+        "sensor_units": {s: next(u for suffix, u in UNIT_SUFFIXES if s.endswith(suffix)) for s in sensors},
+        "stage_sensors": {f"stage{k + 1}": name for k, name in enumerate(stage_sensors)},
         "simulated_time_s": float(t[-1] - t[0]) if len(t) > 1 else 0.0,
         "sample_rate_hz": fs,
         "speeds_rpm": {

@@ -1,0 +1,130 @@
+"""The rigid3d gearbox on the elastic housing (`[model] kind = "rigid3d"` with `[housing]
+enabled = true`; docs/model.md, "Housing").
+
+Built with the rigid3d builder's steps; the bearings' axial and radial spring-dampers go from
+each gear to its seat node on the Craig-Bampton housing instead of to the ground (the tilt
+springs stay to the ground, as the builder makes them). The housing's state sensors store its
+reduced coordinates, their rates and accelerations; the accelerometer signals are the mode
+shapes at their nodes times those accelerations.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from exudyn.itemInterface import SensorNode
+
+from .gearbox_rigid3d import (
+    PLANT_AXIS_COORDINATE,
+    STATE_OUTPUTS,
+    Rigid3dBuilder,
+    Rigid3dGearbox,
+    Rigid3dStates,
+)
+from .gearbox_rigid3d import linearized_system_matrix as rigid3d_linearized_system_matrix
+from .housing_config import housing_spec, stage_sensors
+from .housing_exudyn import ExudynHousing, add_housing, housing_dissipation_power, housing_energy
+from .housing_model import HousingSpec, accelerometer_matrix, reduced_housing
+from .housing_reduction import ReducedHousing
+from .plant import GearboxPlant, bearing_springs
+
+
+@functools.lru_cache(maxsize=4)
+def _reduced(spec: HousingSpec) -> ReducedHousing:
+    # The build and the step's linearization both need it; a sweep's cases share one spec.
+    return reduced_housing(spec)
+
+
+def has_housing(plant: GearboxPlant) -> bool:
+    """Whether `plant`'s config enables the housing."""
+    housing = plant.config.housing
+    return housing is not None and housing.enabled
+
+
+@dataclass(frozen=True)
+class HousingParts:
+    """The housing of a built gearbox: its spec and reduced model, the Exudyn items, the
+    accelerometer signal names and matrix (s, n) (m/s^2 per unit reduced acceleration), the
+    (stage 1, stage 2) sensors for spectra, the seat of each gear index, and the state sensors
+    {"q" | "v" | "a": [sensor per housing node]}."""
+
+    spec: HousingSpec
+    reduced: ReducedHousing
+    exudyn: ExudynHousing
+    signal_names: tuple
+    accelerometers: np.ndarray
+    stage_sensors: tuple
+    gear_seats: dict
+    sensors: dict
+
+
+def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> Rigid3dGearbox:
+    """The rigid3d gearbox of `plant` with its bearings on the housing; the returned model
+    carries `housing` (HousingParts). Sensors every `output_period_s` s (None: none);
+    `meshes=False` leaves the meshes out (the linearized support system)."""
+    spec = housing_spec(plant.config.housing, plant.config.stages)
+    reduced = _reduced(spec)
+    names, matrix = accelerometer_matrix(reduced, spec.accelerometers)
+    b = Rigid3dBuilder(plant)
+    b.add_gears()
+    b.add_rotors()
+    b.add_shafts()
+    housing = add_housing(b.mbs, reduced)
+    gear_index = {g.name: i for i, g in enumerate(plant.gears)}
+    gear_seats = {gear_index[s.gear]: s.name for s in spec.seats}
+    b.add_bearings(seats={i: housing.seat_nodes[name] for i, name in gear_seats.items()})
+    if meshes and plant.meshes:
+        b.add_meshes()
+    b.add_drive()
+    sensors = {}
+    if output_period_s is not None:
+        for var, out in STATE_OUTPUTS:
+            sensors[var] = [
+                b.mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out))
+                for n in housing.nodes
+            ]
+    model = b.finish(output_period_s)
+    model.housing = HousingParts(
+        spec, reduced, housing, tuple(names), matrix, stage_sensors(plant.config.housing, spec), gear_seats, sensors
+    )
+    return model
+
+
+def housing_states(model: Rigid3dGearbox):
+    """(q, v, a) (n, c) of the housing's reduced coordinates from its state sensors."""
+    parts, mbs = model.housing, model.mbs
+    return tuple(
+        np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in STATE_OUTPUTS
+    )
+
+
+def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
+    """What the housing adds to a run: (signals {name: (n,) m/s^2}, stored energy (n,) J,
+    dissipated power (n,) W).
+
+    Stored: the housing's strain and kinetic energy, and the bearings' spring energy measured
+    on gear minus seat instead of the gear alone (what power_balance counts for a bearing to
+    the ground); dissipated: the housing's modal damping and the same correction of the
+    bearing dampers."""
+    parts = model.housing
+    q, v, a = housing_states(model)
+    signals = dict(zip(parts.signal_names, (a @ parts.accelerometers.T).T))
+    strain, kinetic = housing_energy(parts.reduced, q, v)
+    stored = strain + kinetic
+    loss = housing_dissipation_power(parts.reduced, v)
+    seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
+        seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        qg, vg, qs, vs = states.q[:, j], states.v[:, j], q[:, seat], v[:, seat]
+        stored += 0.5 * k * ((qg - qs) ** 2 - qg**2)
+        loss += c * ((vg - vs) ** 2 - vg**2)
+    return signals, stored, loss
+
+
+def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
+    """First-order matrix (2n, 2n) (1/s, 1/s^2) of the housed gearbox at its initial state,
+    meshes at their largest stiffness (gearbox_rigid3d's, on this builder)."""
+    return rigid3d_linearized_system_matrix(plant, build=build_housed_gearbox)
