@@ -25,7 +25,7 @@ from .gearbox_rigid3d import (
 )
 from .gearbox_rigid3d import linearized_system_matrix as rigid3d_linearized_system_matrix
 from .housing_config import housing_spec, stage_sensors
-from .housing_exudyn import ExudynHousing, add_housing, housing_dissipation_power, housing_energy
+from .housing_exudyn import ExudynHousing, add_housing, housing_dissipation_power, housing_energy, static_deflection
 from .housing_model import HousingSpec, accelerometer_matrix, reduced_housing
 from .housing_reduction import ReducedHousing
 from .plant import GearboxPlant, bearing_springs
@@ -67,13 +67,22 @@ def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True)
     spec = housing_spec(plant.config.housing, plant.config.stages)
     reduced = _reduced(spec)
     names, matrix = accelerometer_matrix(reduced, spec.accelerometers)
-    b = Rigid3dBuilder(plant)
-    b.add_gears()
-    b.add_rotors()
-    b.add_shafts()
-    housing = add_housing(b.mbs, reduced)
     gear_index = {g.name: i for i, g in enumerate(plant.gears)}
     gear_seats = {gear_index[s.gear]: s.name for s in spec.seats}
+    q0 = static_deflection(reduced, static_seat_loads(plant, reduced, gear_seats))
+    b = Rigid3dBuilder(plant)
+    b.add_gears()
+    # At the static state: the gears sit their seat's deflection further than on a rigid
+    # housing, so every bearing carries its static load and the run starts without a jolt.
+    for i, seat in gear_seats.items():
+        start = 6 * reduced.seat_names.index(seat)
+        node = b.gear_nodes[i]
+        initial = np.array(b.mbs.GetNodeParameter(node, "initialCoordinates"), dtype=float)
+        initial[:3] += q0[start : start + 3]
+        b.mbs.SetNodeParameter(node, "initialCoordinates", initial.tolist())
+    b.add_rotors()
+    b.add_shafts()
+    housing = add_housing(b.mbs, reduced, initial_coordinates=q0)
     b.add_bearings(seats={i: housing.seat_nodes[name] for i, name in gear_seats.items()})
     if meshes and plant.meshes:
         b.add_meshes()
@@ -92,12 +101,21 @@ def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True)
     return model
 
 
+def static_seat_loads(plant: GearboxPlant, reduced: ReducedHousing, gear_seats):
+    """(6 s,) forces (N) on the seats at the plant's static state: each gear's bearing spring
+    force k q0 on its seat (Exudyn axes: the plant's x, y, z are X = z, Y = x, Z = y)."""
+    loads = np.zeros(reduced.interface_coordinates)
+    for j, k, _ in bearing_springs(plant):
+        gear, axis = divmod(j, 4)
+        seat = 6 * reduced.seat_names.index(gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        loads[seat] += k * plant.initial_positions[j]
+    return loads
+
+
 def housing_states(model: Rigid3dGearbox):
     """(q, v, a) (n, c) of the housing's reduced coordinates from its state sensors."""
     parts, mbs = model.housing, model.mbs
-    return tuple(
-        np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in STATE_OUTPUTS
-    )
+    return tuple(np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in STATE_OUTPUTS)
 
 
 def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):

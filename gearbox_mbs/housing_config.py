@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .housing_mesh import grid_lines, read_abaqus_inp
+from .housing_mesh import grid_lines, nearest_node, nodes_within, read_abaqus_inp
 from .housing_model import (
     AXES,
     Accelerometer,
@@ -24,6 +24,8 @@ from .housing_model import (
     default_accelerometers,
     default_feet,
     default_seats,
+    housing_mesh,
+    largest_element_edge_m,
     signal_name,
 )
 
@@ -240,7 +242,7 @@ def housing_spec(config_housing: HousingConfig, stages) -> HousingSpec:
     for key, value in zip(("stage1_sensor", "stage2_sensor"), c.stage_sensors):
         if value is not None and value not in signals:
             raise ConfigError(f"housing.{key} = {value!r}: allowed one of {', '.join(sorted(signals))}")
-    return HousingSpec(
+    spec = HousingSpec(
         c.outer_m,
         c.wall_m,
         c.element_size_m,
@@ -255,3 +257,29 @@ def housing_spec(config_housing: HousingConfig, stages) -> HousingSpec:
         mesh_file=c.mesh_file,
         mesh_unit_m=c.mesh_unit_m,
     )
+    _check_on_mesh(c, spec)
+    return spec
+
+
+def _check_on_mesh(c: HousingConfig, spec: HousingSpec):
+    """ConfigError for a seat or foot patch of fewer than 3 mesh nodes and an accelerometer
+    farther from the mesh than the longest element edge (the mesh is cheap; the reduction is
+    not, so this runs before anything is built)."""
+    mesh = housing_mesh(spec)
+    for kind, places, given in (("seat", spec.seats, c.seats), ("foot", spec.feet, c.feet)):
+        for i, place in enumerate(places):
+            count = len(nodes_within(mesh, place.point_m, place.radius_m))
+            if count < 3:
+                key = f"housing.{kind}[{i}].radius_mm" if given else f"housing.{kind}_radius_mm"
+                raise ConfigError(
+                    f"{key} = {place.radius_m * 1e3:g}: {kind} {place.name} holds {count} mesh nodes at "
+                    f"element_size_mm = {c.element_size_m * 1e3:g}; allowed a radius that holds at least 3"
+                )
+    reach = largest_element_edge_m(mesh)
+    for i, acc in enumerate(spec.accelerometers):
+        _, distance = nearest_node(mesh, acc.point_m)
+        if distance > reach:
+            raise ConfigError(
+                f"housing.accelerometer[{i}].position_mm: {acc.name} is {distance * 1e3:.1f} mm from the housing's "
+                f"nearest node; allowed at most the longest element edge, {reach * 1e3:.1f} mm"
+            )

@@ -32,17 +32,19 @@ class ExudynHousing:
     nodes: tuple
 
 
-def add_housing(mbs, reduced: ReducedHousing, name="housing") -> ExudynHousing:
-    """Add `reduced` to `mbs` at rest in its reference configuration (seat points from the
-    linked model, housing frame = Exudyn's global frame)."""
+def add_housing(mbs, reduced: ReducedHousing, name="housing", initial_coordinates=None) -> ExudynHousing:
+    """Add `reduced` to `mbs` at rest, at its reference configuration or at the reduced
+    coordinates `initial_coordinates` (n,) (m, rad, modal; e.g. static_deflection). Seat
+    points from the linked model; housing frame = Exudyn's global frame."""
     seat_nodes, seat_markers = {}, {}
     points = reduced.linked.seat_points_m
-    for seat in reduced.seat_names:
+    q0 = np.zeros(reduced.mass.shape[0]) if initial_coordinates is None else np.asarray(initial_coordinates, float)
+    for k, seat in enumerate(reduced.seat_names):
         node = mbs.AddNode(
             NodeRigidBodyRxyz(
                 name=f"{name}_seat_{seat}",
                 referenceCoordinates=[*map(float, points[seat]), 0.0, 0.0, 0.0],
-                initialCoordinates=[0.0] * 6,
+                initialCoordinates=q0[6 * k : 6 * k + 6].tolist(),
                 initialVelocities=[0.0] * 6,
             )
         )
@@ -56,7 +58,7 @@ def add_housing(mbs, reduced: ReducedHousing, name="housing") -> ExudynHousing:
                 name=f"{name}_modes",
                 numberOfODE2Coordinates=n_modes,
                 referenceCoordinates=[0.0] * n_modes,
-                initialCoordinates=[0.0] * n_modes,
+                initialCoordinates=q0[reduced.interface_coordinates :].tolist(),
                 initialCoordinates_t=[0.0] * n_modes,
             )
         )
@@ -71,6 +73,14 @@ def add_housing(mbs, reduced: ReducedHousing, name="housing") -> ExudynHousing:
         )
     )
     return ExudynHousing(seat_nodes, seat_markers, modal, body, nodes)
+
+
+def static_deflection(reduced: ReducedHousing, seat_loads):
+    """Reduced coordinates (n,) of the housing at rest under `seat_loads` (6 s,) (N, N m per
+    seat, seat order; housing_accelerations' layout): K q = f."""
+    f = np.zeros(reduced.mass.shape[0])
+    f[: reduced.interface_coordinates] = seat_loads
+    return np.linalg.solve(reduced.stiffness, f)
 
 
 def housing_coordinates(mbs, housing: ExudynHousing):

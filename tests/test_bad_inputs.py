@@ -217,6 +217,13 @@ CONFIG_CASES = [
         "housing.foot[0].radius_mm",
     ),
     ("housing-stage-sensor-unknown", _housing(stage1_sensor="gear9_acc"), "housing.stage1_sensor"),
+    # Combined: a seat patch at this element size holds fewer than 3 nodes; an accelerometer in the cavity.
+    ("housing-seat-patch-too-small", _housing(element_size_mm=60.0, seat_radius_mm=10.0), "housing.seat_radius_mm"),
+    (
+        "housing-accelerometer-in-the-cavity",
+        _housing(accelerometer=[{"name": "a", "position_mm": [150, 180, 190]}]),
+        "housing.accelerometer[0].position_mm",
+    ),
     ("housing-seat-gear-missing", _housing(seat=[{"name": "s", "position_mm": [0, 90, 120]}]), "housing.seat[0].gear"),
     (
         "housing-seat-gear-twice",

@@ -1,0 +1,99 @@
+"""The rigid3d gearbox on the elastic housing (docs/checks.md, "Gearbox on the housing"): the
+energy balance with the housing's energy in it, the housing driven by the bearing forces, the
+static start, and the housing signals in the run's summary."""
+
+import numpy as np
+import pytest
+
+from gearbox_mbs import model_kinds
+from gearbox_mbs.config import load_preset_data, parse_config
+from gearbox_mbs.gearbox_housing import housing_states, static_seat_loads
+from gearbox_mbs.gearbox_rigid3d import PLANT_AXIS_COORDINATE
+from gearbox_mbs.housing_exudyn import housing_accelerations, static_deflection
+from gearbox_mbs.plant import bearing_springs
+from gearbox_mbs.simulation import simulate
+
+# A coarse housing and a short record at a low output rate: the step then follows the gears'
+# stability limit, not the accuracy of the housing's 20 kHz seat modes (2-3 s on a quiet core).
+HOUSING = {"enabled": True, "element_size_mm": 40.0, "modes": 8}
+
+
+def _config(**housing):
+    data = load_preset_data("wind_turbine_rig")
+    data["housing"] = {**HOUSING, **housing}
+    data["model"] = {"kind": "rigid3d"}
+    data["solver"]["settle_time_s"] = 0.005
+    return parse_config(data)
+
+
+@pytest.fixture(scope="module")
+def housed_run():
+    """A run on the housing, with the built model kept (its states are what is checked)."""
+    kind = model_kinds.KINDS["rigid3d"]
+    kept = {}
+
+    def outputs(model):
+        kept["model"] = model
+        return kind.outputs(model)
+
+    patched = dict(model_kinds.KINDS, rigid3d=model_kinds.ModelKind(**{**vars(kind), "outputs": outputs}))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(model_kinds, "KINDS", patched)
+        result = simulate(_config(), duration_s=0.008, sample_rate_hz=4000.0)
+    return result, kept["model"]
+
+
+def test_energy_balance_with_the_housing_within_half_a_percent(housed_run):
+    result, _ = housed_run
+    assert result.summary["model"]["kind"] == "rigid3d"
+    assert result.summary["energy_balance_error"] < 0.005
+
+
+def test_housing_moves_under_the_bearing_forces_measured_gear_minus_seat(housed_run):
+    # The housing's stored accelerations (Exudyn's end-of-step ones) equal M^-1 (f - K q - C v)
+    # with f the bearing springs and dampers on gear minus seat, mapped to each gear's seat in
+    # Exudyn's axes (plant x, y, z on Y, Z, X): the coupling the energy balance's bearing
+    # terms assume (gearbox_housing.housing_outputs). 1e-9 of the largest: rounding only. The
+    # housing's own energy is checked where it dominates (tests/test_housing_exudyn.py); here it
+    # is a millionth of the gearbox's, too small to show in the balance above.
+    _, model = housed_run
+    parts = model.housing
+    states = model.stored_states()
+    q, v, a = housing_states(model)
+    loads = np.zeros((len(states.t), parts.reduced.interface_coordinates))
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)
+        seat = 6 * parts.reduced.seat_names.index(parts.gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        loads[:, seat] += k * (states.q[:, j] - q[:, seat]) + c * (states.v[:, j] - v[:, seat])
+    expected = housing_accelerations(parts.reduced, q, v, loads)
+    assert np.max(np.abs(expected[1:] - a[1:])) < 1e-9 * np.max(np.abs(a))
+    assert np.max(np.abs(a)) > 0
+
+
+def test_run_starts_at_the_static_housing_deflection(housed_run):
+    # The housing starts deflected under the static bearing loads (housing_exudyn.static_deflection)
+    # and the gears by their seats' deflection more: the first stored state has no out-of-balance
+    # seat load, so the housing's first accelerations are those of the mesh vibration, far below
+    # what releasing the static load from an undeflected housing gives.
+    _, model = housed_run
+    parts = model.housing
+    q, _, a = housing_states(model)
+    loads = static_seat_loads(model.plant, parts.reduced, parts.gear_seats)
+    jolt = housing_accelerations(parts.reduced, np.zeros_like(q[0]), np.zeros_like(q[0]), loads)
+    assert np.max(np.abs(q[0] - static_deflection(parts.reduced, loads))) < 1e-9 * np.max(np.abs(q[0]))
+    assert np.max(np.abs(a[1])) < 0.05 * np.max(np.abs(jolt))
+
+
+def test_summary_lists_the_housing_accelerometers_and_stage_sensors(housed_run):
+    result, model = housed_run
+    s = result.summary
+    names = [f"housing_{seat}_acc_{axis}_m_s2" for seat in model.housing.reduced.seat_names for axis in "yzx"]
+    assert [n for n in s["sensors"] if n.startswith("housing_")] == names
+    assert all(s["sensor_units"][n] == "m/s^2" for n in names)
+    assert s["stage_sensors"] == {
+        "stage1": "housing_intermediate_front_acc_z_m_s2",
+        "stage2": "housing_intermediate_rear_acc_z_m_s2",
+    }
+    assert {p["sensor"] for p in s["spectrum_peaks"]} <= set(s["stage_sensors"].values())
+    for name in names:
+        assert np.all(np.isfinite(result.signals[name])) and np.std(result.signals[name]) > 0
