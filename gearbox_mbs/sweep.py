@@ -252,7 +252,11 @@ def case_features(result):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # short records: leakage note, see README
             ci = analysis.condition_indicators(
-                result.signals[topo.stage_sensor(1)], fs, fm1, stage1, extra_lines_hz=[f for f in other if f < fs / 2]
+                result.signals[s.get("stage_sensors", {}).get("stage1", topo.stage_sensor(1))],
+                fs,
+                fm1,
+                stage1,
+                extra_lines_hz=[f for f in other if f < fs / 2],
             )
         for name in INDICATORS:
             row[f"stage1_{name}"] = float(ci[name])
