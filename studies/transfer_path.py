@@ -1,0 +1,250 @@
+"""How much of the wear signature survives the transfer path to the housing: `python -m
+studies.transfer_path [CONFIG] [--preset NAME] [--models lumped,rigid3d] [--severities 0,0.1,0.2]
+[--duration T] [--sample-rate HZ] [--out DIR]`.
+
+Runs each model at each wear severity (models other than `lumped` on the housing of the
+config's `[housing]`, enabled), reads the stage-1 wear features (mesh harmonics, sidebands,
+condition indicators; gearbox_mbs.transfer_path) at the gear centre and at the housing's
+stage-1 accelerometer, and writes into --out `transfer_path.csv`, `transfer_path.png` and
+`TRANSFER_PATH.md`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import io
+import os
+import shutil
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from gearbox_mbs.config import load_config, parse_config, preset_names
+from gearbox_mbs.errors import ConfigError, SimulationFailed
+from gearbox_mbs.model_kinds import model_kind
+from gearbox_mbs.output_dirs import MARKER_NAME, prepare_output_dir, tag_png, write_marker
+from gearbox_mbs.simulation import simulate
+from gearbox_mbs.transfer_path import mean_survival_db, transfer_rows, wear_signature
+
+FEATURES_SHOWN = ("1fm1", "2fm1", "3fm1", "2fm1+fr2", "rms", "fm0")
+COLUMNS = (
+    "model",
+    "severity",
+    "feature",
+    "gear_centre",
+    "housing",
+    "gear_centre_change_db",
+    "housing_change_db",
+    "transfer_db",
+    "survival_db",
+)
+
+
+def _list(text, flag, convert):
+    try:
+        values = [convert(v.strip()) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(f"{flag} {text!r}: allowed a comma-separated list") from None
+    if not values:
+        raise ConfigError(f"{flag} {text!r}: allowed a non-empty comma-separated list")
+    return values
+
+
+def _severities(text):
+    values = _list(text, "--severities", float)
+    if any(not (0.0 <= v <= 1.0) for v in values) or 0.0 not in values or len(set(values)) != len(values):
+        raise ConfigError(
+            f"--severities {text!r}: allowed distinct values in [0, 1] including 0 (the healthy reference)"
+        )
+    return sorted(values)
+
+
+def case_config(config, model):
+    """`config` as model kind `model`, on its `[housing]` enabled unless the model is lumped."""
+    data = copy.deepcopy(config.source)
+    data.setdefault("model", {})["kind"] = model
+    if model != "lumped":
+        data.setdefault("housing", {})["enabled"] = True
+    return parse_config(data)
+
+
+def signatures_of(result):
+    """{location: wear_signature} of a run: the gear centre's and, with a housing, the
+    housing's stage-1 sensor."""
+    s = result.summary
+    topo = result.plant.topology
+    fr = s["shaft_frequency_hz"]
+    shafts = {k: fr[name] for k, name in enumerate(topo.shaft_names, start=1) if k in topo.stage_shafts[1]}
+    fm1, fs = s["mesh_frequency_hz"]["stage1"], s["sample_rate_hz"]
+    sensors = {"gear_centre": topo.stage_sensor(1)}
+    housing = s.get("stage_sensors", {}).get("stage1")
+    if housing and housing != sensors["gear_centre"]:
+        sensors["housing"] = housing
+    return {loc: wear_signature(result.signals[name], fs, fm1, shafts) for loc, name in sensors.items()}
+
+
+def _atomic_write(path, data: bytes):
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def write_csv(path, rows):
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    _atomic_write(path, buffer.getvalue().encode())
+
+
+def plot(rows, path):
+    """Change with wear (dB from healthy) of the FEATURES_SHOWN, per model, gear centre solid
+    and housing dashed."""
+    fig = Figure(figsize=(12, 7))
+    axes = fig.subplots(2, 3).ravel()
+    models = sorted({r["model"] for r in rows})
+    for ax, feature in zip(axes, FEATURES_SHOWN):
+        for k, model in enumerate(models):
+            mine = [r for r in rows if r["model"] == model and r["feature"] == feature]
+            sev = [r["severity"] for r in mine]
+            ax.plot(sev, [r["gear_centre_change_db"] for r in mine], "-o", color=f"C{k}", label=f"{model} gear centre")
+            if any(np.isfinite(r["housing_change_db"]) for r in mine):
+                ax.plot(sev, [r["housing_change_db"] for r in mine], "--s", color=f"C{k}", label=f"{model} housing")
+        ax.set_title(feature)
+        ax.set_xlabel("wear severity")
+        ax.set_ylabel("change from healthy (dB)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Stage-1 wear signature at the gear centre and on the housing")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    _atomic_write(path, tag_png(buffer.getvalue(), "studies.transfer_path"))
+
+
+def _fmt(x, digits=1):
+    return "-" if x is None or not np.isfinite(x) else f"{x:+.{digits}f}"
+
+
+def report(rows, settings):
+    """TRANSFER_PATH.md: the settings, per model the features at the largest severity, and the
+    mean survival per feature group."""
+    top = max(r["severity"] for r in rows)
+    lines = [
+        "# Transfer path of the stage-1 wear signature",
+        "",
+        f"Models {', '.join(settings['models'])}; severities {', '.join(f'{s:g}' for s in settings['severities'])}; "
+        f"{settings['duration_s']:g} s records at {settings['sample_rate_hz']:g} Hz; gear-centre sensor "
+        f"{settings['gear_centre']}, housing sensor {settings['housing'] or '(none)'}.",
+        "",
+        "Change = 20 log10(worn / healthy) of the same model and location. Transfer = housing / gear "
+        "centre (amplitudes, dB). Survival = housing change minus gear-centre change: 0 dB the "
+        "signature reaches the housing whole, negative the path masks it. '-' where a line is not "
+        "resolved by the record (sidebands at a shaft rate below about 4 frequency bins).",
+        "",
+    ]
+    for model in sorted({r["model"] for r in rows}):
+        mine = [r for r in rows if r["model"] == model and r["severity"] == top]
+        lines += [
+            f"## {model}, severity {top:g}",
+            "",
+            "| feature | gear centre change (dB) | housing change (dB) | transfer at healthy (dB) | survival (dB) |",
+            "|---|---|---|---|---|",
+        ]
+        healthy = {r["feature"]: r for r in rows if r["model"] == model and r["severity"] == 0.0}
+        for r in mine:
+            lines.append(
+                f"| {r['feature']} | {_fmt(r['gear_centre_change_db'])} | {_fmt(r['housing_change_db'])} | "
+                f"{_fmt(healthy[r['feature']]['transfer_db'])} | {_fmt(r['survival_db'])} |"
+            )
+        harmonics = [f"{n}fm1" for n in (1, 2, 3)]
+        sidebands = sorted({r["feature"] for r in mine if "fm1+" in r["feature"] or "fm1-" in r["feature"]})
+        indicators = ["rms", "kurtosis", "fm0", "fm4", "na4", "ser"]
+        model_rows = [r for r in rows if r["model"] == model]
+        lines += [
+            "",
+            f"Mean survival over the worn cases: harmonics {_fmt(mean_survival_db(model_rows, harmonics))} dB, "
+            f"sidebands {_fmt(mean_survival_db(model_rows, sidebands))} dB, condition indicators "
+            f"{_fmt(mean_survival_db(model_rows, indicators))} dB.",
+            "",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m studies.transfer_path", description=__doc__.splitlines()[0])
+    p.add_argument("config", nargs="?", help="TOML config (default: the preset)")
+    p.add_argument("--preset", help=f"preset (default wind_turbine_rig): {', '.join(preset_names())}")
+    p.add_argument("--models", default="lumped,rigid3d", help="comma-separated model kinds (default lumped,rigid3d)")
+    p.add_argument("--severities", default="0,0.1,0.2", help="comma-separated wear severities, 0 included")
+    p.add_argument("--duration", type=float, default=0.5, help="s recorded after settling (default 0.5)")
+    p.add_argument("--sample-rate", type=float, default=5000.0, help="output rate in Hz (default 5000)")
+    p.add_argument("--out", default="runs/transfer_path")
+    p.add_argument("--quiet", action="store_true")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    created = False
+    try:
+        if args.config and args.preset:
+            raise ConfigError("CONFIG and --preset: give one")
+        config = load_config(args.config, args.preset)
+        models = _list(args.models, "--models", str)
+        for model in models:
+            model_kind(model, "--models")
+        severities = _severities(args.severities)
+        configs = {model: case_config(config, model) for model in models}
+        state = prepare_output_dir("--out", out, "figures")
+        signatures, sensors = {}, {}
+        for model in models:
+            for severity in severities:
+                if not args.quiet:
+                    print(f"transfer_path: {model} at severity {severity:g}", file=sys.stderr, flush=True)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # the friction law's fit-range note, once per run
+                    result = simulate(
+                        configs[model], severity=severity, duration_s=args.duration, sample_rate_hz=args.sample_rate
+                    )
+                for location, features in signatures_of(result).items():
+                    signatures[(model, location, severity)] = features
+                sensors.setdefault("gear_centre", result.plant.topology.stage_sensor(1))
+                if model != "lumped":
+                    sensors["housing"] = result.summary["stage_sensors"]["stage1"]
+    except ConfigError as e:
+        print(f"transfer_path: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationFailed as e:
+        print(f"transfer_path: a run failed: {e}", file=sys.stderr)
+        return 1
+    out.mkdir(parents=True, exist_ok=True)
+    created = state != "ours"
+    write_marker(out, "figures")
+    try:
+        rows = transfer_rows(signatures)
+        write_csv(out / "transfer_path.csv", rows)
+        plot(rows, out / "transfer_path.png")
+        settings = {
+            "models": models,
+            "severities": severities,
+            "duration_s": args.duration,
+            "sample_rate_hz": args.sample_rate,
+            "gear_centre": sensors["gear_centre"],
+            "housing": sensors.get("housing"),
+        }
+        _atomic_write(out / "TRANSFER_PATH.md", report(rows, settings).encode())
+    except BaseException:
+        if created and [q.name for q in out.iterdir()] == [MARKER_NAME]:
+            shutil.rmtree(out)
+        raise
+    if not args.quiet:
+        print(f"transfer_path: wrote {out}/transfer_path.csv, transfer_path.png, TRANSFER_PATH.md", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
