@@ -11,6 +11,7 @@ from gearbox_mbs.gearbox_housing import housing_states, static_seat_loads
 from gearbox_mbs.gearbox_rigid3d import PLANT_AXIS_COORDINATE
 from gearbox_mbs.housing_exudyn import housing_accelerations, static_deflection
 from gearbox_mbs.plant import bearing_springs
+from gearbox_mbs.plots import plot_spectrum
 from gearbox_mbs.simulation import simulate
 
 # A coarse housing and a short record at a low output rate: the step then follows the gears'
@@ -97,3 +98,13 @@ def test_summary_lists_the_housing_accelerometers_and_stage_sensors(housed_run):
     assert {p["sensor"] for p in s["spectrum_peaks"]} <= set(s["stage_sensors"].values())
     for name in names:
         assert np.all(np.isfinite(result.signals[name])) and np.std(result.signals[name]) > 0
+
+
+def test_spectrum_figure_shows_the_housing_beside_the_gear_centre(housed_run):
+    result, _ = housed_run
+    fig = plot_spectrum(result)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert len(fig.axes) == 4
+    assert any("housing_intermediate_front_acc_z_m_s2" in t for t in titles)
+    assert any(t.startswith("gear2_acc_y_m_s2") for t in titles)
+    assert any(t.startswith("gear3_acc_y_m_s2") for t in titles)
