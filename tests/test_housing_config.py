@@ -1,16 +1,13 @@
 """The `[housing]` section: defaults from the gear layout, explicit entries, an imported mesh
 (README, "[housing]"). Refusals are in tests/test_bad_inputs.py."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from gearbox_mbs.config import load_preset_data, parse_config
 from gearbox_mbs.housing_config import housing_spec, stage_sensors
-from gearbox_mbs.housing_model import housing_mesh
-
-DATA = Path(__file__).parent / "data"
+from gearbox_mbs.housing_model import housing_mesh, reduced_housing
+from gearbox_mbs.housing_reduction import natural_frequencies_hz
 
 
 def _config(**housing):
@@ -49,7 +46,27 @@ def test_explicit_accelerometer_and_stage_sensor():
     assert stage_sensors(config.housing, spec)[0] == "housing_top_acc_z_m_s2"
 
 
-def test_mesh_file_is_read_in_its_units():
-    config = _config(enabled=True, mesh_file=str(DATA / "housing_block.inp"), mesh_file_unit_mm=1.0)
-    mesh = housing_mesh(housing_spec(config.housing, config.stages))
-    assert mesh.nodes.max(axis=0) == pytest.approx([0.04, 0.02, 0.01])
+def _write_inp(path, mesh, unit_m):
+    """`mesh` as an Abaqus input file in units of `unit_m` m (what read_abaqus_inp reads)."""
+    lines = ["*NODE"] + [f"{i + 1}, " + ", ".join(f"{c / unit_m:.9g}" for c in p) for i, p in enumerate(mesh.nodes)]
+    lines += ["*ELEMENT, TYPE=C3D8"] + [
+        f"{e + 1}, " + ", ".join(str(n + 1) for n in row) for e, row in enumerate(mesh.elements)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_mesh_file_of_the_box_gives_the_box_housing(tmp_path):
+    # The default box, written to an .inp file in cm and read back through `mesh_file` with
+    # `mesh_file_unit_mm = 10`: the same
+    # nodes to the 9 digits written, so the same reduced housing (frequencies to 1e-6).
+    box = _config(enabled=True, element_size_mm=40.0, modes=6)
+    box_spec = housing_spec(box.housing, box.stages)
+    _write_inp(tmp_path / "box.inp", housing_mesh(box_spec), 0.01)
+    imported = _config(
+        enabled=True, element_size_mm=40.0, modes=6, mesh_file=str(tmp_path / "box.inp"), mesh_file_unit_mm=10.0
+    )
+    spec = housing_spec(imported.housing, imported.stages)
+    mesh = housing_mesh(spec)
+    assert mesh.nodes == pytest.approx(housing_mesh(box_spec).nodes, abs=1e-9)  # 9 digits in the file
+    f_box, f_file = (natural_frequencies_hz(r.mass, r.stiffness, 6) for r in map(reduced_housing, (box_spec, spec)))
+    assert f_file == pytest.approx(f_box, rel=1e-6)
