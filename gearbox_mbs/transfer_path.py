@@ -13,15 +13,21 @@ import numpy as np
 from . import analysis
 
 INDICATORS = ("rms", "kurtosis", "fm0", "fm4", "na4", "ser")
+MIN_RESOLVED_BINS = 4.0  # a sideband this many bins or more from its carrier is read (analysis)
 
 
 def wear_signature(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, stage=1, harmonics=3):
     """The wear features of one acceleration record `x` (n,) m/s^2 sampled at `sample_rate_hz`
     (Hz), for the stage meshing at `mesh_frequency_hz` (Hz) between shafts turning at
     `shaft_frequencies_hz` {shaft number: Hz}: {"1fm1": amplitude m/s^2, ..., "2fm1+fr2": ...,
-    "rms": m/s^2, "kurtosis", "fm0", "fm4", "na4", "ser": dimensionless}. Sidebands at shaft
-    rates the record cannot resolve are nan (analysis.mesh_peaks)."""
+    "rms": m/s^2, "kurtosis", "fm0", "fm4", "na4", "ser": dimensionless}.
+
+    A sideband is nan unless the record resolves its shaft rate (4 bins or more) and
+    analysis.sideband_acceptance accepts it (a Hann peak within 0.1 bin of its kinematic
+    frequency, 6 dB over the local floor): a number read off the floor or the carrier's skirt
+    would make a change in dB out of nothing."""
     freqs, amp = analysis.amplitude_spectrum(x, sample_rate_hz)
+    df = freqs[1] - freqs[0]
     shafts = sorted(shaft_frequencies_hz)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # unresolved slow-shaft sidebands: nan
@@ -36,7 +42,17 @@ def wear_signature(x, sample_rate_hz, mesh_frequency_hz, shaft_frequencies_hz, s
         indicators = analysis.condition_indicators(
             x, sample_rate_hz, mesh_frequency_hz, [shaft_frequencies_hz[k] for k in shafts], harmonics
         )
-    out = {p["label"]: float(p["amplitude"]) for p in peaks}
+    lines = [p["expected_hz"] for p in peaks]
+    out = {}
+    for p in peaks:
+        value = float(p["amplitude"])
+        if "+" in p["label"] or "-" in p["label"]:
+            shaft = int(p["label"].rsplit("fr", 1)[1])
+            others = [f for f in lines if f != p["expected_hz"]]
+            resolved = shaft_frequencies_hz[shaft] >= MIN_RESOLVED_BINS * df
+            if not (resolved and analysis.sideband_acceptance(freqs, amp, p["expected_hz"], others)["accepted"]):
+                value = math.nan
+        out[p["label"]] = value
     out.update({k: float(indicators[k]) for k in INDICATORS})
     return out
 

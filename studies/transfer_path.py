@@ -145,8 +145,10 @@ def report(rows, settings):
         "",
         "Change = 20 log10(worn / healthy) of the same model and location. Transfer = housing / gear "
         "centre (amplitudes, dB). Survival = housing change minus gear-centre change: 0 dB the "
-        "signature reaches the housing whole, negative the path masks it. '-' where a line is not "
-        "resolved by the record (sidebands at a shaft rate below about 4 frequency bins).",
+        "signature reaches the housing whole, negative the path masks it. '-' where a value is "
+        "missing: a sideband the record does not resolve (its shaft rate below 4 frequency bins) "
+        "or that analysis.sideband_acceptance refuses (not 6 dB over the local floor), in either "
+        "case compared; the lumped model has no housing.",
         "",
     ]
     for model in sorted({r["model"] for r in rows}):
@@ -154,14 +156,15 @@ def report(rows, settings):
         lines += [
             f"## {model}, severity {top:g}",
             "",
-            "| feature | gear centre change (dB) | housing change (dB) | transfer at healthy (dB) | survival (dB) |",
-            "|---|---|---|---|---|",
+            "| feature | gear centre change (dB) | housing change (dB) | transfer healthy (dB) | "
+            "transfer worn (dB) | survival (dB) |",
+            "|---|---|---|---|---|---|",
         ]
         healthy = {r["feature"]: r for r in rows if r["model"] == model and r["severity"] == 0.0}
         for r in mine:
             lines.append(
                 f"| {r['feature']} | {_fmt(r['gear_centre_change_db'])} | {_fmt(r['housing_change_db'])} | "
-                f"{_fmt(healthy[r['feature']]['transfer_db'])} | {_fmt(r['survival_db'])} |"
+                f"{_fmt(healthy[r['feature']]['transfer_db'])} | {_fmt(r['transfer_db'])} | {_fmt(r['survival_db'])} |"
             )
         harmonics = [f"{n}fm1" for n in (1, 2, 3)]
         sidebands = sorted({r["feature"] for r in mine if "fm1+" in r["feature"] or "fm1-" in r["feature"]})

@@ -5,10 +5,11 @@ import csv
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gearbox_mbs.config import load_preset_data, to_toml
-from gearbox_mbs.transfer_path import change_db, is_amplitude, transfer_rows
+from gearbox_mbs.transfer_path import change_db, is_amplitude, transfer_rows, wear_signature
 from studies import transfer_path
 
 
@@ -84,3 +85,19 @@ def test_bad_input_is_refused_and_nothing_written(tmp_path, monkeypatch, capsys,
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and fragment in err[0], err
     assert _files(tmp_path) == []
+
+
+def test_wear_signature_reads_accepted_sidebands_only():
+    # 1 s at 4 kHz: a 200 Hz carrier (1 m/s^2) with a 0.1 m/s^2 line at 200 + 15 Hz over weak
+    # white noise. The 15 Hz shaft's upper sideband is read (within 2 %: Hann interpolation of
+    # a line on a bin), its lower one is absent (nan), and a 3 Hz shaft (3 bins) is unresolved.
+    fs, fm = 4000.0, 200.0
+    t = np.arange(int(fs)) / fs
+    rng = np.random.default_rng(1)
+    x = np.sin(2 * np.pi * fm * t) + 0.1 * np.sin(2 * np.pi * (fm + 15.0) * t) + 1e-4 * rng.standard_normal(len(t))
+    features = wear_signature(x, fs, fm, {1: 3.0, 2: 15.0}, harmonics=1)
+    assert features["1fm1"] == pytest.approx(1.0, rel=0.02)
+    assert features["1fm1+fr2"] == pytest.approx(0.1, rel=0.02)
+    assert math.isnan(features["1fm1-fr2"])
+    assert math.isnan(features["1fm1+fr1"]) and math.isnan(features["1fm1-fr1"])
+    assert features["rms"] == pytest.approx(np.sqrt(0.5 * (1 + 0.01)), rel=1e-3)
