@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from exudyn.itemInterface import SensorNode
 
+from .exudyn_import import exu
 from .gearbox_rigid3d import (
     PLANT_AXIS_COORDINATE,
     STATE_OUTPUTS,
@@ -95,6 +96,11 @@ def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True)
                 for n in housing.nodes
             ]
     model = b.finish(output_period_s)
+    # The housing's dense block makes the system mass matrix, refactorized at every RK4 stage
+    # (the rigid bodies' mass depends on their angles), an 80 x 80 dense one: Eigen's dense LU
+    # solves it 4.8x faster than Exudyn's own (2.5 ms -> 0.52 ms a step, same results to 1e-14;
+    # docs/exudyn_notes.md). simulation.simulate reads this.
+    model.linear_solver_type = exu.LinearSolverType.EigenDense
     model.housing = HousingParts(
         spec, reduced, housing, tuple(names), matrix, stage_sensors(plant.config.housing, spec), gear_seats, sensors
     )

@@ -227,6 +227,8 @@ def simulate(
     # afterwards from the stored states (output_accelerations), not once every step.
     ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
     ss.solution.file.write = False
+    # A variant may name a faster linear solver for its mass matrix (the housed gearbox does).
+    ss.linearSolverType = getattr(model, "linear_solver_type", ss.linearSolverType)
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
     ti.automaticStepSize = False
