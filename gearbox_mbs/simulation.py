@@ -228,7 +228,7 @@ def simulate(
     ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
     ss.solution.file.write = False
     # A variant may name a faster linear solver for its mass matrix (the housed gearbox does).
-    ss.linearSolverType = getattr(model, "linear_solver_type", ss.linearSolverType)
+    ss.linearSolver.solverType = getattr(model, "linear_solver_type", ss.linearSolver.solverType)
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
     ti.automaticStepSize = False
