@@ -31,7 +31,7 @@ from gearbox_mbs.output_dirs import MARKER_NAME, prepare_output_dir, tag_png, wr
 from gearbox_mbs.simulation import simulate
 from gearbox_mbs.transfer_path import mean_survival_db, transfer_rows, wear_signature
 
-FEATURES_SHOWN = ("1fm1", "2fm1", "3fm1", "2fm1+fr2", "rms", "fm0")
+FEATURES_SHOWN = ("1fm1", "2fm1", "3fm1", "2fm1-fr2", "rms", "fm0")
 COLUMNS = (
     "model",
     "severity",
@@ -105,20 +105,27 @@ def write_csv(path, rows):
 
 def plot(rows, path):
     """Change with wear (dB from healthy) of the FEATURES_SHOWN, per model, gear centre solid
-    and housing dashed."""
+    and housing dashed; a sideband, absent when healthy, as its amplitude where accepted."""
     fig = Figure(figsize=(12, 7))
     axes = fig.subplots(2, 3).ravel()
     models = sorted({r["model"] for r in rows})
     for ax, feature in zip(axes, FEATURES_SHOWN):
+        sideband = "+" in feature or "-" in feature
+        keys = ("gear_centre", "housing") if sideband else ("gear_centre_change_db", "housing_change_db")
         for k, model in enumerate(models):
             mine = [r for r in rows if r["model"] == model and r["feature"] == feature]
             sev = [r["severity"] for r in mine]
-            ax.plot(sev, [r["gear_centre_change_db"] for r in mine], "-o", color=f"C{k}", label=f"{model} gear centre")
-            if any(np.isfinite(r["housing_change_db"]) for r in mine):
-                ax.plot(sev, [r["housing_change_db"] for r in mine], "--s", color=f"C{k}", label=f"{model} housing")
+            for key, style, where in zip(keys, ("-o", "--s"), ("gear centre", "housing")):
+                values = [r[key] for r in mine]
+                if any(np.isfinite(values)):
+                    ax.plot(sev, values, style, color=f"C{k}", label=f"{model} {where}")
+        if sideband:
+            ax.set_yscale("log")
+            ax.set_ylabel("amplitude where accepted (m/s$^2$)")
+        else:
+            ax.set_ylabel("change from healthy (dB)")
         ax.set_title(feature)
         ax.set_xlabel("wear severity")
-        ax.set_ylabel("change from healthy (dB)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.suptitle("Stage-1 wear signature at the gear centre and on the housing")
