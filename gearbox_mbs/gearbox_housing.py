@@ -19,17 +19,29 @@ from exudyn.itemInterface import SensorNode
 from .exudyn_import import exu
 from .gearbox_rigid3d import (
     PLANT_AXIS_COORDINATE,
-    STATE_OUTPUTS,
     Rigid3dBuilder,
     Rigid3dGearbox,
     Rigid3dStates,
 )
 from .gearbox_rigid3d import linearized_system_matrix as rigid3d_linearized_system_matrix
 from .housing_config import housing_spec, stage_sensors
-from .housing_exudyn import ExudynHousing, add_housing, housing_dissipation_power, housing_energy, static_deflection
+from .housing_exudyn import (
+    ExudynHousing,
+    add_housing,
+    housing_accelerations,
+    housing_dissipation_power,
+    housing_energy,
+    static_deflection,
+)
 from .housing_model import HousingSpec, accelerometer_matrix, reduced_housing
 from .housing_reduction import ReducedHousing
 from .plant import GearboxPlant, bearing_springs
+
+HOUSING_OUTPUTS = (
+    ("q", exu.OutputVariableType.Coordinates),
+    ("v", exu.OutputVariableType.Coordinates_t),
+    ("a", exu.OutputVariableType.Coordinates_tt),
+)
 
 
 @functools.lru_cache(maxsize=4)
@@ -90,7 +102,7 @@ def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True)
     b.add_drive()
     sensors = {}
     if output_period_s is not None:
-        for var, out in STATE_OUTPUTS:
+        for var, out in HOUSING_OUTPUTS:
             sensors[var] = [
                 b.mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out))
                 for n in housing.nodes
@@ -119,28 +131,47 @@ def static_seat_loads(plant: GearboxPlant, reduced: ReducedHousing, gear_seats):
 
 
 def housing_states(model: Rigid3dGearbox):
-    """(q, v, a) (n, c) of the housing's reduced coordinates from its state sensors."""
+    """(q, v, a) (n, c) of the housing's reduced coordinates from its state sensors; `a` is
+    Exudyn's end-of-step accelerations, meaningful only when the solver computes them."""
     parts, mbs = model.housing, model.mbs
-    return tuple(np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in STATE_OUTPUTS)
+    return tuple(
+        np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in HOUSING_OUTPUTS
+    )
+
+
+def bearing_seat_loads(model: Rigid3dGearbox, states: Rigid3dStates, q, v):
+    """(n, 6 s) forces (N) of the bearings on the seats: each bearing spring-damper on gear
+    minus seat, k (q_gear - q_seat) + c (v_gear - v_seat), at the seat coordinate of its axis;
+    q, v (n, c) the housing's reduced coordinates and rates (housing_states)."""
+    parts = model.housing
+    loads = np.zeros((len(states.t), parts.reduced.interface_coordinates))
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
+        seat = 6 * parts.reduced.seat_names.index(parts.gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        loads[:, seat] += k * (states.q[:, j] - q[:, seat]) + c * (states.v[:, j] - v[:, seat])
+    return loads
 
 
 def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
     """What the housing adds to a run: (signals {name: (n,) m/s^2}, stored energy (n,) J,
     dissipated power (n,) W).
 
-    Stored: the housing's strain and kinetic energy, and the bearings' spring energy measured
-    on gear minus seat instead of the gear alone (what power_balance counts for a bearing to
-    the ground); dissipated: the housing's modal damping and the same correction of the
-    bearing dampers."""
+    The accelerometers read the reduced accelerations M^-1 (f - K q - C v) at the stored
+    states, f the bearings' loads (housing_accelerations), so they need no end-of-step
+    evaluation of the solver. Stored: the housing's strain and kinetic energy, and the
+    bearings' spring energy measured on gear minus seat instead of the gear alone (what
+    power_balance counts for a bearing to the ground); dissipated: the housing's modal damping
+    and the same correction of the bearing dampers."""
     parts = model.housing
-    q, v, a = housing_states(model)
+    q, v, _ = housing_states(model)
+    a = housing_accelerations(parts.reduced, q, v, bearing_seat_loads(model, states, q, v))
     signals = dict(zip(parts.signal_names, (a @ parts.accelerometers.T).T))
     strain, kinetic = housing_energy(parts.reduced, q, v)
     stored = strain + kinetic
     loss = housing_dissipation_power(parts.reduced, v)
     seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
     for j, k, c in bearing_springs(model.plant):
-        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
+        gear, axis = divmod(j, 4)
         seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
         qg, vg, qs, vs = states.q[:, j], states.v[:, j], q[:, seat], v[:, seat]
         stored += 0.5 * k * ((qg - qs) ** 2 - qg**2)

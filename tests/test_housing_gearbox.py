@@ -7,10 +7,8 @@ import pytest
 
 from gearbox_mbs import model_kinds
 from gearbox_mbs.config import load_preset_data, parse_config
-from gearbox_mbs.gearbox_housing import housing_states, static_seat_loads
-from gearbox_mbs.gearbox_rigid3d import PLANT_AXIS_COORDINATE
+from gearbox_mbs.gearbox_housing import bearing_seat_loads, housing_states, static_seat_loads
 from gearbox_mbs.housing_exudyn import housing_accelerations, static_deflection
-from gearbox_mbs.plant import bearing_springs
 from gearbox_mbs.plots import plot_spectrum
 from gearbox_mbs.simulation import simulate
 
@@ -37,7 +35,8 @@ def housed_run():
         kept["model"] = model
         return kind.outputs(model)
 
-    patched = dict(model_kinds.KINDS, rigid3d=model_kinds.ModelKind(**{**vars(kind), "outputs": outputs}))
+    changes = {"outputs": outputs, "end_of_step_accelerations": True}
+    patched = dict(model_kinds.KINDS, rigid3d=model_kinds.ModelKind(**{**vars(kind), **changes}))
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(model_kinds, "KINDS", patched)
         result = simulate(_config(), duration_s=0.008, sample_rate_hz=4000.0)
@@ -51,22 +50,17 @@ def test_energy_balance_with_the_housing_within_half_a_percent(housed_run):
 
 
 def test_housing_moves_under_the_bearing_forces_measured_gear_minus_seat(housed_run):
-    # The housing's stored accelerations (Exudyn's end-of-step ones) equal M^-1 (f - K q - C v)
-    # with f the bearing springs and dampers on gear minus seat, mapped to each gear's seat in
-    # Exudyn's axes (plant x, y, z on Y, Z, X): the coupling the energy balance's bearing
-    # terms assume (gearbox_housing.housing_outputs). 1e-9 of the largest: rounding only. The
+    # Exudyn's end-of-step accelerations of the housing (the fixture asks the solver for them)
+    # equal M^-1 (f - K q - C v) at the stored states with f the bearing spring-dampers on gear
+    # minus seat: the coupling the accelerometer signals and the energy balance's bearing terms
+    # assume (gearbox_housing.housing_outputs). 1e-9 of the largest: rounding only. The
     # housing's own energy is checked where it dominates (tests/test_housing_exudyn.py); here it
     # is a millionth of the gearbox's, too small to show in the balance above.
     _, model = housed_run
     parts = model.housing
     states = model.stored_states()
     q, v, a = housing_states(model)
-    loads = np.zeros((len(states.t), parts.reduced.interface_coordinates))
-    for j, k, c in bearing_springs(model.plant):
-        gear, axis = divmod(j, 4)
-        seat = 6 * parts.reduced.seat_names.index(parts.gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
-        loads[:, seat] += k * (states.q[:, j] - q[:, seat]) + c * (states.v[:, j] - v[:, seat])
-    expected = housing_accelerations(parts.reduced, q, v, loads)
+    expected = housing_accelerations(parts.reduced, q, v, bearing_seat_loads(model, states, q, v))
     assert np.max(np.abs(expected[1:] - a[1:])) < 1e-9 * np.max(np.abs(a))
     assert np.max(np.abs(a)) > 0
 
