@@ -30,6 +30,7 @@ from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 from .beam_shaft import element_diameters, torsional_stiffness_nm_rad
 from .bifurcation_config import BifurcationConfig, parse_bifurcation
 from .errors import ConfigError
+from .housing_config import housing_spec, parse_housing
 
 DEFAULT_PRESET = "wind_turbine_rig"
 GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
@@ -427,6 +428,7 @@ class GearboxConfig:
     operating: OperatingConfig = field(default_factory=OperatingConfig)
     model: ModelConfig = ModelConfig()
     bifurcation: BifurcationConfig | None = None
+    housing: object = None  # housing_config.HousingConfig; None without a [housing] section
     source: dict = field(repr=False, compare=False, default_factory=dict)
 
     def stage(self, number):
@@ -797,6 +799,11 @@ def parse_config(data: dict) -> GearboxConfig:
         check_record_length(solver.duration_s, solver.settle_time_s, solver.sample_rate_hz)
         operating = _operating(root.table("operating"), driver, load)
     bifurcation = parse_bifurcation(root.table("bifurcation")) if has_dynamics else None
+    housing = None
+    if "housing" in data:
+        housing = parse_housing(root.table("housing"))
+        if len(stages) == 2:
+            housing_spec(housing, stages)  # refuses default seats that do not fit, unknown stage sensors
     root.finish()
     return GearboxConfig(
         material,
@@ -811,6 +818,7 @@ def parse_config(data: dict) -> GearboxConfig:
         operating if has_dynamics else OperatingConfig(),
         model,
         bifurcation,
+        housing,
         source=copy.deepcopy(data),
     )
 

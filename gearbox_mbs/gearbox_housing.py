@@ -1,0 +1,185 @@
+"""The rigid3d gearbox on the elastic housing (`[model] kind = "rigid3d"` with `[housing]
+enabled = true`; docs/model.md, "Housing").
+
+Built with the rigid3d builder's steps; the bearings' axial and radial spring-dampers go from
+each gear to its seat node on the Craig-Bampton housing instead of to the ground (the tilt
+springs stay to the ground, as the builder makes them). The housing's state sensors store its
+reduced coordinates, their rates and accelerations; the accelerometer signals are the mode
+shapes at their nodes times those accelerations.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from exudyn.itemInterface import SensorNode
+
+from .exudyn_import import exu
+from .gearbox_rigid3d import (
+    PLANT_AXIS_COORDINATE,
+    Rigid3dBuilder,
+    Rigid3dGearbox,
+    Rigid3dStates,
+)
+from .gearbox_rigid3d import linearized_system_matrix as rigid3d_linearized_system_matrix
+from .housing_config import housing_spec, stage_sensors
+from .housing_exudyn import (
+    ExudynHousing,
+    add_housing,
+    housing_accelerations,
+    housing_dissipation_power,
+    housing_energy,
+    static_deflection,
+)
+from .housing_model import HousingSpec, accelerometer_matrix, reduced_housing
+from .housing_reduction import ReducedHousing
+from .plant import GearboxPlant, bearing_springs
+
+HOUSING_OUTPUTS = (
+    ("q", exu.OutputVariableType.Coordinates),
+    ("v", exu.OutputVariableType.Coordinates_t),
+    ("a", exu.OutputVariableType.Coordinates_tt),
+)
+
+
+@functools.lru_cache(maxsize=4)
+def _reduced(spec: HousingSpec) -> ReducedHousing:
+    # The build and the step's linearization both need it; a sweep's cases share one spec.
+    return reduced_housing(spec)
+
+
+def has_housing(plant: GearboxPlant) -> bool:
+    """Whether `plant`'s config enables the housing."""
+    housing = plant.config.housing
+    return housing is not None and housing.enabled
+
+
+@dataclass(frozen=True)
+class HousingParts:
+    """The housing of a built gearbox: its spec and reduced model, the Exudyn items, the
+    accelerometer signal names and matrix (s, n) (m/s^2 per unit reduced acceleration), the
+    (stage 1, stage 2) sensors for spectra, the seat of each gear index, and the state sensors
+    {"q" | "v" | "a": [sensor per housing node]}."""
+
+    spec: HousingSpec
+    reduced: ReducedHousing
+    exudyn: ExudynHousing
+    signal_names: tuple
+    accelerometers: np.ndarray
+    stage_sensors: tuple
+    gear_seats: dict
+    sensors: dict
+
+
+def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> Rigid3dGearbox:
+    """The rigid3d gearbox of `plant` with its bearings on the housing; the returned model
+    carries `housing` (HousingParts). Sensors every `output_period_s` s (None: none);
+    `meshes=False` leaves the meshes out (the linearized support system)."""
+    spec = housing_spec(plant.config.housing, plant.config.stages)
+    reduced = _reduced(spec)
+    names, matrix = accelerometer_matrix(reduced, spec.accelerometers)
+    gear_index = {g.name: i for i, g in enumerate(plant.gears)}
+    gear_seats = {gear_index[s.gear]: s.name for s in spec.seats}
+    q0 = static_deflection(reduced, static_seat_loads(plant, reduced, gear_seats))
+    b = Rigid3dBuilder(plant)
+    b.add_gears()
+    # At the static state: the gears sit their seat's deflection further than on a rigid
+    # housing, so every bearing carries its static load and the run starts without a jolt.
+    for i, seat in gear_seats.items():
+        start = 6 * reduced.seat_names.index(seat)
+        node = b.gear_nodes[i]
+        initial = np.array(b.mbs.GetNodeParameter(node, "initialCoordinates"), dtype=float)
+        initial[:3] += q0[start : start + 3]
+        b.mbs.SetNodeParameter(node, "initialCoordinates", initial.tolist())
+    b.add_rotors()
+    b.add_shafts()
+    housing = add_housing(b.mbs, reduced, initial_coordinates=q0)
+    b.add_bearings(seats={i: housing.seat_nodes[name] for i, name in gear_seats.items()})
+    if meshes and plant.meshes:
+        b.add_meshes()
+    b.add_drive()
+    sensors = {}
+    if output_period_s is not None:
+        for var, out in HOUSING_OUTPUTS:
+            sensors[var] = [
+                b.mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out))
+                for n in housing.nodes
+            ]
+    model = b.finish(output_period_s)
+    # The housing's dense block makes the system mass matrix, refactorized at every RK4 stage
+    # (the rigid bodies' mass depends on their angles), an 80 x 80 dense one: Eigen's dense LU
+    # solves it 4.8x faster than Exudyn's own (2.5 ms -> 0.52 ms a step, same results to 1e-14;
+    # docs/exudyn_notes.md). simulation.simulate reads this.
+    model.linear_solver_type = exu.LinearSolverType.EigenDense
+    model.housing = HousingParts(
+        spec, reduced, housing, tuple(names), matrix, stage_sensors(plant.config.housing, spec), gear_seats, sensors
+    )
+    return model
+
+
+def static_seat_loads(plant: GearboxPlant, reduced: ReducedHousing, gear_seats):
+    """(6 s,) forces (N) on the seats at the plant's static state: each gear's bearing spring
+    force k q0 on its seat (Exudyn axes: the plant's x, y, z are X = z, Y = x, Z = y)."""
+    loads = np.zeros(reduced.interface_coordinates)
+    for j, k, _ in bearing_springs(plant):
+        gear, axis = divmod(j, 4)
+        seat = 6 * reduced.seat_names.index(gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        loads[seat] += k * plant.initial_positions[j]
+    return loads
+
+
+def housing_states(model: Rigid3dGearbox):
+    """(q, v, a) (n, c) of the housing's reduced coordinates from its state sensors; `a` is
+    Exudyn's end-of-step accelerations, meaningful only when the solver computes them."""
+    parts, mbs = model.housing, model.mbs
+    return tuple(
+        np.hstack([mbs.GetSensorStoredData(s)[:, 1:] for s in parts.sensors[var]]) for var, _ in HOUSING_OUTPUTS
+    )
+
+
+def bearing_seat_loads(model: Rigid3dGearbox, states: Rigid3dStates, q, v):
+    """(n, 6 s) forces (N) of the bearings on the seats: each bearing spring-damper on gear
+    minus seat, k (q_gear - q_seat) + c (v_gear - v_seat), at the seat coordinate of its axis;
+    q, v (n, c) the housing's reduced coordinates and rates (housing_states)."""
+    parts = model.housing
+    loads = np.zeros((len(states.t), parts.reduced.interface_coordinates))
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
+        seat = 6 * parts.reduced.seat_names.index(parts.gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        loads[:, seat] += k * (states.q[:, j] - q[:, seat]) + c * (states.v[:, j] - v[:, seat])
+    return loads
+
+
+def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
+    """What the housing adds to a run: (signals {name: (n,) m/s^2}, stored energy (n,) J,
+    dissipated power (n,) W).
+
+    The accelerometers read the reduced accelerations M^-1 (f - K q - C v) at the stored
+    states, f the bearings' loads (housing_accelerations), so they need no end-of-step
+    evaluation of the solver. Stored: the housing's strain and kinetic energy, and the
+    bearings' spring energy measured on gear minus seat instead of the gear alone (what
+    power_balance counts for a bearing to the ground); dissipated: the housing's modal damping
+    and the same correction of the bearing dampers."""
+    parts = model.housing
+    q, v, _ = housing_states(model)
+    a = housing_accelerations(parts.reduced, q, v, bearing_seat_loads(model, states, q, v))
+    signals = dict(zip(parts.signal_names, (a @ parts.accelerometers.T).T))
+    strain, kinetic = housing_energy(parts.reduced, q, v)
+    stored = strain + kinetic
+    loss = housing_dissipation_power(parts.reduced, v)
+    seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)
+        seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
+        qg, vg, qs, vs = states.q[:, j], states.v[:, j], q[:, seat], v[:, seat]
+        stored += 0.5 * k * ((qg - qs) ** 2 - qg**2)
+        loss += c * ((vg - vs) ** 2 - vg**2)
+    return signals, stored, loss
+
+
+def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
+    """First-order matrix (2n, 2n) (1/s, 1/s^2) of the housed gearbox at its initial state,
+    meshes at their largest stiffness (gearbox_rigid3d's, on this builder)."""
+    return rigid3d_linearized_system_matrix(plant, build=build_housed_gearbox)
