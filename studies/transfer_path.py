@@ -65,11 +65,14 @@ def _severities(text):
 
 
 def case_config(config, model):
-    """`config` as model kind `model`, on its `[housing]` enabled unless the model is lumped."""
+    """`config` as model kind `model`: rigid3d on its `[housing]` enabled; lumped and flexible
+    without one (the housing is built for rigid3d only: their housing columns are nan)."""
     data = copy.deepcopy(config.source)
     data.setdefault("model", {})["kind"] = model
-    if model != "lumped":
+    if model == "rigid3d":
         data.setdefault("housing", {})["enabled"] = True
+    elif "housing" in data:
+        data["housing"]["enabled"] = False
     return parse_config(data)
 
 

@@ -329,6 +329,7 @@ CONFIG_CASES = [
     ("bifurcation-jump-ratio-one", _set(("bifurcation",), {"jump_ratio": 1.0}), "bifurcation.jump_ratio"),
     ("bifurcation-unknown-key", _set(("bifurcation",), {"from": 100.0}), "bifurcation.from"),
     ("housing-enabled-number", _housing(enabled=1), "housing.enabled"),
+    ("housing-on-the-lumped-model", _housing(enabled=True), "housing.enabled = true with model.kind = 'lumped'"),
     ("housing-length-tiny", _housing(length_mm=1.0), "housing.length_mm"),
     ("housing-wall-too-thick", _housing(wall_thickness_mm=200.0), "housing.wall_thickness_mm"),
     ("housing-element-too-small", _housing(element_size_mm=1.0), "housing.element_size_mm"),

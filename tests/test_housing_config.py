@@ -13,6 +13,7 @@ from gearbox_mbs.housing_reduction import natural_frequencies_hz
 def _config(**housing):
     data = load_preset_data("wind_turbine_rig")
     data["housing"] = housing
+    data["model"] = {"kind": "rigid3d"}  # the kind the housing is built for
     return parse_config(data)
 
 
