@@ -325,6 +325,8 @@ def driver_torque_nm(plant: GearboxPlant, t, speed_rad_s) -> np.ndarray:
     if plant.drive is not None:
         return plant.drive.torques(t, speed_rad_s)
     return np.array([plant.motor.torque(w) for w in np.asarray(speed_rad_s).tolist()])
+
+
 def set_initial_state(model, q, v):
     """Start the Exudyn system `model` at plant coordinates `q` (18,) (m, rad) and velocities
     `v` (18,) (m/s, rad/s) instead of those it was built with."""
