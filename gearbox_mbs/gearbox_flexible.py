@@ -436,29 +436,25 @@ def beam_energy_terms(model: FlexibleGearbox, t, rotor_angles):
     return kinetic, stored, loss
 
 
+def _linearization_build(plant, output_period_s, meshes):
+    # Linearized about the undeflected reference: the static start only moves the state.
+    return build_flexible_gearbox(plant, output_period_s, meshes=meshes, static_start=False)
+
+
 def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     """(M, K, C) (n x n, SI) of the flexible gearbox linearized at its initial state, each mesh
-    at its table's largest stiffness or at `mesh_stiffness_n_m` (one per mesh, N/m): as
-    gearbox_rigid3d.linearized_matrices, on this build."""
-    from exudyn.solver import ComputeLinearizedSystem
+    at its table's largest stiffness or at `mesh_stiffness_n_m` (one per mesh, N/m):
+    gearbox_rigid3d.linearized_matrices on this build."""
+    from .gearbox_rigid3d import linearized_matrices as rigid3d_linearized_matrices
 
-    from .gearbox_rigid3d import te_gradients
-
-    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
-    m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
-    stiffness = mesh_stiffness_n_m or [mesh.stage_mesh.table.loaded_stiffness_n_m.max() for mesh in plant.meshes]
-    for mesh, g, k_mesh in zip(plant.meshes, te_gradients(support), stiffness):
-        k = k + k_mesh * np.outer(g, g)
-        c = c + mesh.force.damping_ns_m * np.outer(g, g)
-    return m, k, c
+    return rigid3d_linearized_matrices(plant, mesh_stiffness_n_m, build=_linearization_build)
 
 
 def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
     """First-order matrix [[0, I], [-M^-1 K, -M^-1 C]] (2n, 2n) of `linearized_matrices`."""
-    m, k, c = linearized_matrices(plant)
-    n = len(m)
-    inv = np.linalg.inv(m)
-    return np.block([[np.zeros((n, n)), np.eye(n)], [-inv @ k, -inv @ c]])
+    from .gearbox_rigid3d import linearized_system_matrix as rigid3d_linearized_system_matrix
+
+    return rigid3d_linearized_system_matrix(plant, build=_linearization_build)
 
 
 def flexible_outputs(model: FlexibleGearbox):

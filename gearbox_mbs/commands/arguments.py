@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import re
 
-from ..config import MAX_DURATION_S, MODEL_KINDS, check_number
+from ..config import MAX_DURATION_S, MAX_TIME_STEP_S, MODEL_KINDS, SAMPLE_RATE_HZ, check_number
 from ..errors import ConfigError
 
 
@@ -18,6 +18,33 @@ class Parser(argparse.ArgumentParser):
             value = m.group(2) if m.group(2).strip() else repr(m.group(2))
             message = f"{m.group(1).split('/')[0]} {value}{m.group(3)}"
         raise ConfigError(f"{self.prog}: {message}")
+
+
+WEAR_MODELS = ("none", "seed", "archard")
+
+
+def wear_args(p):
+    """--wear-model and --severity of the dynamics commands: replace [wear] model and severity."""
+    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
+    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+
+
+def sample_rate_arg(p):
+    """--sample-rate (Hz): replaces [solver] sample_rate_hz."""
+    p.add_argument(
+        "--sample-rate",
+        type=number(*SAMPLE_RATE_HZ),
+        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
+    )
+
+
+def time_step_arg(p):
+    """--time-step (s): replaces [solver] time_step_s."""
+    p.add_argument(
+        "--time-step",
+        type=number(0.0, MAX_TIME_STEP_S, low_open=True),
+        help="solver time step (s), at most the RK4 stability limit; default from the stiffest mode",
+    )
 
 
 def config_args(p):

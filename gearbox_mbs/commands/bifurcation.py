@@ -9,10 +9,9 @@ from pathlib import Path
 
 from ..bifurcation import run_bifurcation
 from ..bifurcation_config import DIRECTIONS, MAX_MESH_PERIODS, MAX_STEPS, PARAMETERS, SPEED_RPM, TORQUE_NM
-from ..config import SAMPLE_RATE_HZ, check_number, load_config
+from ..config import check_number, load_config
 from ..errors import ConfigError
-from .arguments import config_args, model_args, model_override, number, severity
-from .simulate import WEAR_MODELS
+from .arguments import config_args, model_args, model_override, number, sample_rate_arg, wear_args
 
 FLAG_KEYS = (
     ("parameter", "bifurcation.parameter"),
@@ -60,13 +59,8 @@ def add_parser(sub):
     p.add_argument("--stage", type=number(1, 2, integer=True), help="stage of the diagram and the jumps, 1 or 2")
     p.add_argument("--portraits", type=number_list, default=[], metavar="X,Y", help="phase portraits at these values")
     model_args(p)
-    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
-    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
-    p.add_argument(
-        "--sample-rate",
-        type=number(*SAMPLE_RATE_HZ),
-        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
-    )
+    wear_args(p)
+    sample_rate_arg(p)
     p.add_argument("--resume", action="store_true", help="continue the chains from the step records in --out")
     p.add_argument(
         "--out",

@@ -7,8 +7,7 @@ import sys
 
 from ..config import load_config
 from ..output_dirs import prepare_output_dir
-from .arguments import checked_model_kind, config_args, model_args, model_override, severity
-from .simulate import WEAR_MODELS
+from .arguments import checked_model_kind, config_args, model_args, model_override, wear_args
 
 SPEED_RANGE = (0.1, 2.0, 39)  # default --speeds-rpm: fractions of the driver's synchronous speed, count
 
@@ -23,8 +22,7 @@ def add_parser(sub):
         f"(default {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} x the driver's synchronous speed, {SPEED_RANGE[2]} speeds)",
     )
     model_args(p)
-    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
-    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+    wear_args(p)
     p.add_argument(
         "--out",
         default="runs/campbell",

@@ -7,16 +7,22 @@ import math
 from ..config import (
     DEFAULT_PRESET,
     MAX_DURATION_S,
-    MAX_TIME_STEP_S,
-    SAMPLE_RATE_HZ,
     load_config,
     load_file_data,
     load_preset_data,
 )
 from ..errors import ConfigError
 from ..output_dirs import prepare_output_dir
-from .arguments import checked_model_kind, config_args, model_args, model_override, number, severity
-from .simulate import WEAR_MODELS
+from .arguments import (
+    checked_model_kind,
+    config_args,
+    model_args,
+    model_override,
+    number,
+    sample_rate_arg,
+    time_step_arg,
+    wear_args,
+)
 
 SPEED_RPM = (1.0, 1e5)
 END_OVER_START = 2.0  # default --end-rpm when the config has no speed ramp: twice the start
@@ -44,18 +50,9 @@ def add_parser(sub):
         help="ramp duration (s), (0, 1e4]; the record is the ramp (default [operating] ramp_time_s, 1 s)",
     )
     model_args(p)
-    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
-    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
-    p.add_argument(
-        "--sample-rate",
-        type=number(*SAMPLE_RATE_HZ),
-        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
-    )
-    p.add_argument(
-        "--time-step",
-        type=number(0.0, MAX_TIME_STEP_S, low_open=True),
-        help="solver time step (s), at most the RK4 stability limit; default from the stiffest mode",
-    )
+    wear_args(p)
+    sample_rate_arg(p)
+    time_step_arg(p)
     p.add_argument(
         "--out",
         default="runs/runup",

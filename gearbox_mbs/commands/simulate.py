@@ -4,32 +4,29 @@ from __future__ import annotations
 
 import sys
 
-from ..config import MAX_TIME_STEP_S, SAMPLE_RATE_HZ, load_config
+from ..config import load_config
 from ..errors import SimulationFailed
 from ..output_dirs import prepare_output_dir
 from ..run_files import write_run_directory
-from .arguments import checked_model_kind, config_args, duration, model_args, number, severity
-
-WEAR_MODELS = ("none", "seed", "archard")
+from .arguments import (
+    checked_model_kind,
+    config_args,
+    duration,
+    model_args,
+    sample_rate_arg,
+    time_step_arg,
+    wear_args,
+)
 
 
 def add_parser(sub):
     p = sub.add_parser("simulate", help="simulate the gearbox and write a run directory")
     config_args(p)
     model_args(p)
-    p.add_argument("--wear-model", choices=WEAR_MODELS, help="replaces [wear] model")
-    p.add_argument("--severity", type=severity, help="wear severity, 0..1 (replaces [wear] severity)")
+    wear_args(p)
     p.add_argument("--duration", type=duration, help="simulated time after settling (s), at most 1e4")
-    p.add_argument(
-        "--sample-rate",
-        type=number(*SAMPLE_RATE_HZ),
-        help=f"output sample rate (Hz), {SAMPLE_RATE_HZ[0]:g}..{SAMPLE_RATE_HZ[1]:g}",
-    )
-    p.add_argument(
-        "--time-step",
-        type=number(0.0, MAX_TIME_STEP_S, low_open=True),
-        help="solver time step (s), at most the RK4 stability limit; default from the stiffest mode",
-    )
+    sample_rate_arg(p)
+    time_step_arg(p)
     p.add_argument(
         "--out",
         default="runs/simulate",

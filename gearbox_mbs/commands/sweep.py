@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from ..config import MAX_DURATION_S, SWEEP_DURATION_S
 from ..sweep import parse_params, run_sweep
-from .arguments import MAX_JOBS, config_args, duration, model_args, number, severity_list
-from .simulate import WEAR_MODELS
+from .arguments import MAX_JOBS, WEAR_MODELS, config_args, duration, model_args, number, severity_list
 
 
 def add_parser(sub):
