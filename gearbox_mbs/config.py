@@ -802,14 +802,14 @@ def parse_config(data: dict) -> GearboxConfig:
     housing = None
     if "housing" in data:
         housing = parse_housing(root.table("housing"))
+        beams = tuple(model.flexible_shafts) if model.kind == "flexible" else ()
         if len(stages) == 2:
-            housing_spec(housing, stages)  # refuses default seats that do not fit, unknown stage sensors
-        if housing.enabled and model.kind != "rigid3d":
-            # The lumped model has no seats to attach; the beam shafts' seats are not tied to a
-            # housing yet (README, [housing]): a housing that would silently do nothing is refused.
+            housing_spec(housing, stages, beams)  # refuses default seats that do not fit, unknown stage sensors
+        if housing.enabled and model.kind == "lumped":
+            # The lumped model has no seats to attach: a housing that would silently do nothing is refused.
             raise ConfigError(
-                f"housing.enabled = true with model.kind = {model.kind!r}: the housing is built for the rigid3d "
-                "kind only; allowed model.kind = 'rigid3d' (or housing.enabled = false)"
+                f"housing.enabled = true with model.kind = {model.kind!r}: the housing carries the 3D variants' "
+                "bearings; allowed model.kind = 'rigid3d' or 'flexible' (or housing.enabled = false)"
             )
     root.finish()
     return GearboxConfig(

@@ -189,13 +189,16 @@ def _initial_node_states(plant, gear_indices, gear_x, x, spin_sign, spin_anchor=
     return q0, v0
 
 
-def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool, deflection=None) -> BeamRecord:
+def _add_beam(
+    b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool, deflection=None, seat_nodes=None
+) -> BeamRecord:
     """Shaft `name` as a beam in the builder `b` (its plant the flexible_plant of the lumped
     `plant`): the beam, its gears' bodies on their nodes (recorded in b.gear_nodes), the seat
     spring-dampers and, for an end shaft, the coupling spring from the rotor to the beam;
     energy and seat sensors when `record`. `deflection` (n, 6): the nodes' static translations
-    and tilts (m, rad; spin column unused) replacing the interpolated ones. Returns the
-    BeamRecord."""
+    and tilts (m, rad; spin column unused) replacing the interpolated ones. `seat_nodes`: the
+    node each seat's spring-dampers go to (its coordinates 0..2 the seat's X, Y, Z: a housing
+    seat), default the ground. Returns the BeamRecord."""
     config, fplant = plant.config, b.plant
     mat, shaft = config.material, config.shaft(name)
     geometry = shaft_geometry(shaft)
@@ -242,7 +245,8 @@ def _add_beam(b: Rigid3dBuilder, plant: GearboxPlant, name: str, record: bool, d
         for axis, coordinate in SEAT_AXES:
             stiff = seat.axial_stiffness_n_m if axis == "z" else seat.radial_stiffness_n_m
             damp = seat.axial_damping_ns_m if axis == "z" else seat.radial_damping_ns_m
-            b._spring(f"{name}_seat{k}_{axis}", b.ground_marker, b._marker(node, coordinate), stiff, damp)
+            ground = b.ground_marker if seat_nodes is None else b._marker(seat_nodes[k], coordinate)
+            b._spring(f"{name}_seat{k}_{axis}", ground, b._marker(node, coordinate), stiff, damp)
     coupling = None
     if rotor is not None:
         node = beam.coupling_nodes[0]
@@ -281,10 +285,19 @@ def static_deflections(plant: GearboxPlant) -> dict:
     gears, through the coordinate adapter (forces and overturning moments): K u = F over the
     beam nodes' translations and tilts, K Exudyn's linearized stiffness of the system without
     meshes (beam, seats), the spins held."""
+    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
+    k, f = static_problem(plant, support)
+    u = static_solution(k, f, beam_free_coordinates(support))
+    return beam_node_displacements(support, u)
+
+
+def static_problem(plant: GearboxPlant, support: FlexibleGearbox):
+    """(K (m, m) N/m.., F (m,) N, N m) of `support` (a build without meshes, at rest): Exudyn's
+    linearized stiffness and the static mesh loads of the lumped `plant` on the beam gears'
+    nodes (through the coordinate adapter: forces and overturning moments)."""
     from .plant import static_state
     from .rigid3d_coordinates import node_forces
 
-    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
     mbs = support.mbs
     _, k, _ = (np.asarray(x, dtype=float) for x in mbs.ComputeLinearizedSystem()[:3])
     q = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)
@@ -300,14 +313,26 @@ def static_deflections(plant: GearboxPlant) -> dict:
                 f[base : base + 6] += node_forces(
                     q[base : base + 6], forces[4 * slot : 4 * slot + 4], support.gear_frames[gear]
                 )
-    free = [mbs.GetNodeODE2Index(node) + c for beam in support.beams for node in beam.nodes for c in range(6) if c != 3]
-    u = np.zeros(len(q))
+    return k, f
+
+
+def beam_free_coordinates(support: FlexibleGearbox) -> list:
+    """ODE2 indices of the beam nodes' translations and tilts (the spins excluded)."""
+    mbs = support.mbs
+    return [mbs.GetNodeODE2Index(node) + c for beam in support.beams for node in beam.nodes for c in range(6) if c != 3]
+
+
+def static_solution(k, f, free) -> np.ndarray:
+    """(m,) displacements: K u = f over the ODE2 indices `free`, the others held at zero."""
+    u = np.zeros(len(f))
     u[free] = np.linalg.solve(k[np.ix_(free, free)], f[free])
-    out = {}
-    for beam in support.beams:
-        rows = [mbs.GetNodeODE2Index(node) for node in beam.nodes]
-        out[beam.name] = np.array([u[r : r + 6] for r in rows])
-    return out
+    return u
+
+
+def beam_node_displacements(support: FlexibleGearbox, u) -> dict:
+    """{shaft name: (n, 6)} the beam nodes' rows of the ODE2 vector `u`."""
+    rows = {beam.name: [support.mbs.GetNodeODE2Index(node) for node in beam.nodes] for beam in support.beams}
+    return {name: np.array([u[r : r + 6] for r in index]) for name, index in rows.items()}
 
 
 def static_start_positions(plant: GearboxPlant, deflections: dict, frames) -> np.ndarray:
@@ -350,19 +375,25 @@ def static_start_positions(plant: GearboxPlant, deflections: dict, frames) -> np
 
 
 def build_flexible_gearbox(
-    plant: GearboxPlant, output_period_s=None, meshes=True, static_start=True
+    plant: GearboxPlant, output_period_s=None, meshes=True, static_start=True, deflections=None, attach=None
 ) -> FlexibleGearbox:
     """The gearbox of the lumped `plant` with the `[model] flexible_shafts` as beams, state
     sensors every `output_period_s` (s; None: none). `meshes=False` leaves the meshes out.
     `static_start`: the beams start at their static deflection (`static_deflections`), else
-    at the lumped gears' static displacements interpolated along the shaft."""
+    at the lumped gears' static displacements interpolated along the shaft.
+
+    For the housing (gearbox_flexible_housing): `deflections` {shaft: (n, 6)} the beams' static
+    deflections, already in `plant`'s start (static_start_positions), replacing the computed
+    ones; `attach(b)`, called once the gears and rotors are built, adds the seats and returns
+    ({rigid gear: seat node}, {beam shaft: [seat node per beam seat]})."""
     names = flexible_shafts(plant.config)
     on_beams = {GEAR_NAMES.index(g) for name in names for g in SHAFT_GEARS[name]}
     rigid = [i for i in range(len(plant.gears)) if i not in on_beams]
-    deflections = static_deflections(plant) if static_start else {}
-    if deflections:
-        start = static_start_positions(plant, deflections, gear_frames(plant))
-        plant = dataclasses.replace(plant, initial_positions=start)
+    if deflections is None:
+        deflections = static_deflections(plant) if static_start else {}
+        if deflections:
+            start = static_start_positions(plant, deflections, gear_frames(plant))
+            plant = dataclasses.replace(plant, initial_positions=start)
     # The rigid gears from the lumped plant (their bodies and bearings are its; their start may
     # need its static state, which the flexible plant, without bearings on the beam gears, has
     # not); everything after from the flexible plant.
@@ -370,8 +401,10 @@ def build_flexible_gearbox(
     b.add_gears(gears=rigid)
     b.plant = fplant = flexible_plant(plant)
     b.add_rotors()
-    b.add_bearings(gears=rigid)
-    beams = [_add_beam(b, plant, name, output_period_s is not None, deflections.get(name)) for name in names]
+    gear_seats, beam_seats = attach(b) if attach is not None else ({}, {})
+    b.add_bearings(gears=rigid, seats=gear_seats)
+    record = output_period_s is not None
+    beams = [_add_beam(b, plant, name, record, deflections.get(name), beam_seats.get(name)) for name in names]
     # The beam shafts' entries have no stiffness in fplant: what add_shafts builds for them is
     # their torsional damper, gear to gear or rotor to gear.
     b.add_shafts()
@@ -436,15 +469,16 @@ def beam_energy_terms(model: FlexibleGearbox, t, rotor_angles):
     return kinetic, stored, loss
 
 
-def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
-    """(M, K, C) (n x n, SI) of the flexible gearbox linearized at its initial state, each mesh
-    at its table's largest stiffness or at `mesh_stiffness_n_m` (one per mesh, N/m): as
+def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, build=None):
+    """(M, K, C) (n x n, SI) of the flexible gearbox (as `build`, default build_flexible_gearbox,
+    makes it: the housed one passes its own) linearized at its initial state, each mesh at its
+    table's largest stiffness or at `mesh_stiffness_n_m` (one per mesh, N/m): as
     gearbox_rigid3d.linearized_matrices, on this build."""
     from exudyn.solver import ComputeLinearizedSystem
 
     from .gearbox_rigid3d import te_gradients
 
-    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
+    support = (build or build_flexible_gearbox)(plant, None, meshes=False, static_start=False)
     m, k, c = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(support.mbs)[:3])
     stiffness = mesh_stiffness_n_m or [mesh.stage_mesh.table.loaded_stiffness_n_m.max() for mesh in plant.meshes]
     for mesh, g, k_mesh in zip(plant.meshes, te_gradients(support), stiffness):
@@ -453,9 +487,9 @@ def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     return m, k, c
 
 
-def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:
+def linearized_system_matrix(plant: GearboxPlant, build=None) -> np.ndarray:
     """First-order matrix [[0, I], [-M^-1 K, -M^-1 C]] (2n, 2n) of `linearized_matrices`."""
-    m, k, c = linearized_matrices(plant)
+    m, k, c = linearized_matrices(plant, build=build)
     n = len(m)
     inv = np.linalg.inv(m)
     return np.block([[np.zeros((n, n)), np.eye(n)], [-inv @ k, -inv @ c]])

@@ -10,6 +10,7 @@ shapes at their nodes times those accelerations.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -60,8 +61,9 @@ def has_housing(plant: GearboxPlant) -> bool:
 class HousingParts:
     """The housing of a built gearbox: its spec and reduced model, the Exudyn items, the
     accelerometer signal names and matrix (s, n) (m/s^2 per unit reduced acceleration), the
-    (stage 1, stage 2) sensors for spectra, the seat of each gear index, and the state sensors
-    {"q" | "v" | "a": [sensor per housing node]}."""
+    (stage 1, stage 2) sensors for spectra, the seat of each gear index whose bearing is at its
+    centre, the state sensors {"q" | "v" | "a": [sensor per housing node]}, and (the flexible
+    variant) the seat of each beam seat {shaft: (seat name per beam seat)}."""
 
     spec: HousingSpec
     reduced: ReducedHousing
@@ -71,6 +73,7 @@ class HousingParts:
     stage_sensors: tuple
     gear_seats: dict
     sensors: dict
+    beam_seats: dict = dataclasses.field(default_factory=dict)
 
 
 def build_housed_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True) -> Rigid3dGearbox:
@@ -139,16 +142,37 @@ def housing_states(model: Rigid3dGearbox):
     )
 
 
-def bearing_seat_loads(model: Rigid3dGearbox, states: Rigid3dStates, q, v):
-    """(n, 6 s) forces (N) of the bearings on the seats: each bearing spring-damper on gear
-    minus seat, k (q_gear - q_seat) + c (v_gear - v_seat), at the seat coordinate of its axis;
-    q, v (n, c) the housing's reduced coordinates and rates (housing_states)."""
+def seat_springs(model: Rigid3dGearbox, states: Rigid3dStates):
+    """Each spring-damper from a body to a housing seat: (housing coordinate of the seat's axis,
+    k N/m, c N s/m, body displacement (n,) m, body velocity (n,) m/s) on the stored states'
+    grid. The gears' bearings (at their centres), and a flexible model's beam seats (their
+    beam nodes' seat sensors)."""
     parts = model.housing
-    loads = np.zeros((len(states.t), parts.reduced.interface_coordinates))
+    seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
     for j, k, c in bearing_springs(model.plant):
         gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
-        seat = 6 * parts.reduced.seat_names.index(parts.gear_seats[gear]) + PLANT_AXIS_COORDINATE["xyz"[axis]]
-        loads[:, seat] += k * (states.q[:, j] - q[:, seat]) + c * (states.v[:, j] - v[:, seat])
+        if gear in parts.gear_seats:  # a beam gear's bearings are at the beam's seats
+            seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
+            yield seat, k, c, states.q[:, j], states.v[:, j]
+    mbs = model.mbs
+    for beam in getattr(model, "beams", ()):
+        for name, seat, (s_q, s_v) in zip(parts.beam_seats[beam.name], beam.seats, beam.seat_sensors):
+            q, v = mbs.GetSensorStoredData(s_q), mbs.GetSensorStoredData(s_v)
+            for axis in "zxy":
+                coordinate = PLANT_AXIS_COORDINATE[axis]  # the beam node's and the seat node's
+                radial = axis != "z"
+                k = seat.radial_stiffness_n_m if radial else seat.axial_stiffness_n_m
+                c = seat.radial_damping_ns_m if radial else seat.axial_damping_ns_m
+                yield seat_coordinate[name] + coordinate, k, c, q[:, 1 + coordinate], v[:, 1 + coordinate]
+
+
+def bearing_seat_loads(model: Rigid3dGearbox, states: Rigid3dStates, q, v):
+    """(n, 6 s) forces (N) of the bearings on the seats: each bearing spring-damper on body
+    minus seat, k (q_body - q_seat) + c (v_body - v_seat), at the seat coordinate of its axis
+    (seat_springs); q, v (n, c) the housing's reduced coordinates and rates (housing_states)."""
+    loads = np.zeros((len(states.t), model.housing.reduced.interface_coordinates))
+    for seat, k, c, qb, vb in seat_springs(model, states):
+        loads[:, seat] += k * (qb - q[:, seat]) + c * (vb - v[:, seat])
     return loads
 
 
@@ -159,9 +183,9 @@ def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
     The accelerometers read the reduced accelerations M^-1 (f - K q - C v) at the stored
     states, f the bearings' loads (housing_accelerations), so they need no end-of-step
     evaluation of the solver. Stored: the housing's strain and kinetic energy, and the
-    bearings' spring energy measured on gear minus seat instead of the gear alone (what
-    power_balance counts for a bearing to the ground); dissipated: the housing's modal damping
-    and the same correction of the bearing dampers."""
+    bearings' (and beam seats') spring energy measured on body minus seat instead of the body
+    alone (what power_balance, or the flexible variant's seat terms, count for a spring to the
+    ground); dissipated: the housing's modal damping and the same correction of the dampers."""
     parts = model.housing
     q, v, _ = housing_states(model)
     a = housing_accelerations(parts.reduced, q, v, bearing_seat_loads(model, states, q, v))
@@ -169,13 +193,10 @@ def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
     strain, kinetic = housing_energy(parts.reduced, q, v)
     stored = strain + kinetic
     loss = housing_dissipation_power(parts.reduced, v)
-    seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
-    for j, k, c in bearing_springs(model.plant):
-        gear, axis = divmod(j, 4)
-        seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
-        qg, vg, qs, vs = states.q[:, j], states.v[:, j], q[:, seat], v[:, seat]
-        stored += 0.5 * k * ((qg - qs) ** 2 - qg**2)
-        loss += c * ((vg - vs) ** 2 - vg**2)
+    for seat, k, c, qb, vb in seat_springs(model, states):
+        qs, vs = q[:, seat], v[:, seat]
+        stored += 0.5 * k * ((qb - qs) ** 2 - qb**2)
+        loss += c * ((vb - vs) ** 2 - vb**2)
     return signals, stored, loss
 
 

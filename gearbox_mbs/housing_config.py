@@ -230,12 +230,13 @@ def stage_sensors(config_housing: HousingConfig, spec: HousingSpec):
     return tuple(out)
 
 
-def housing_spec(config_housing: HousingConfig, stages) -> HousingSpec:
-    """The HousingSpec of the section, its defaults filled in from the gear layout."""
+def housing_spec(config_housing: HousingConfig, stages, beam_shafts=()) -> HousingSpec:
+    """The HousingSpec of the section, its defaults filled in from the gear layout; the shafts
+    named in `beam_shafts` (the flexible variant's beams) get a default seat in both end walls."""
     c = config_housing
     seats = c.seats
     if seats is None:
-        seats = default_seats(shaft_centres_m(c, stages), c.outer_m[0], c.wall_m, c.seat_radius_m)
+        seats = default_seats(shaft_centres_m(c, stages), c.outer_m[0], c.wall_m, c.seat_radius_m, beam_shafts)
     feet = c.feet if c.feet is not None else default_feet(c.outer_m, c.foot_inset_m, c.foot_radius_m)
     accelerometers = c.accelerometers if c.accelerometers is not None else default_accelerometers(seats, c.outer_m[0])
     signals = {signal_name(a.name, axis) for a in accelerometers for axis in a.axes}

@@ -131,14 +131,21 @@ GEAR_SEATS = {
 }
 
 
-def default_seats(shaft_centres_m, length_m, wall_m, radius_m):
+def default_seats(shaft_centres_m, length_m, wall_m, radius_m, beam_shafts=()):
     """One seat per gear bearing (GEAR_SEATS), named `<shaft>_<front|rear>`, in the front
     (x = wall_m / 2) or rear (x = length_m - wall_m / 2) end wall at its shaft's centre;
-    `shaft_centres_m` {shaft name: (y, z) m}; radius `radius_m` m."""
+    `shaft_centres_m` {shaft name: (y, z) m}; radius `radius_m` m. A shaft in `beam_shafts`
+    (the flexible variant's beams, which bear on both end walls) has a seat in both walls, the
+    one its gear's bearing lacks holding that gear too (input_rear, output_front)."""
     x = {"front": 0.5 * wall_m, "rear": length_m - 0.5 * wall_m}
+    places = dict(((shaft, side), gear) for gear, (shaft, side) in GEAR_SEATS.items())
+    for shaft in beam_shafts:
+        gear = next(g for (s, _), g in places.items() if s == shaft)
+        for side in x:
+            places.setdefault((shaft, side), gear)
     return tuple(
         Seat(f"{shaft}_{side}", (x[side], *map(float, shaft_centres_m[shaft])), radius_m, gear)
-        for gear, (shaft, side) in GEAR_SEATS.items()
+        for (shaft, side), gear in places.items()
     )
 
 

@@ -150,20 +150,25 @@ def _rigid3d_outputs(model):
 
 def _flexible_build(plant, output_period_s):
     from .gearbox_flexible import build_flexible_gearbox
+    from .gearbox_flexible_housing import build_housed_flexible_gearbox
+    from .gearbox_housing import has_housing
 
-    return build_flexible_gearbox(plant, output_period_s)
+    return (build_housed_flexible_gearbox if has_housing(plant) else build_flexible_gearbox)(plant, output_period_s)
 
 
 def _flexible_linearized(plant):
-    from .gearbox_flexible import linearized_system_matrix
+    from . import gearbox_flexible, gearbox_flexible_housing
+    from .gearbox_housing import has_housing
 
-    return linearized_system_matrix(plant)
+    variant = gearbox_flexible_housing if has_housing(plant) else gearbox_flexible
+    return variant.linearized_system_matrix(plant)
 
 
 def _flexible_outputs(model):
     from .gearbox_flexible import flexible_outputs
+    from .gearbox_flexible_housing import housed_flexible_outputs
 
-    return flexible_outputs(model)
+    return (flexible_outputs if getattr(model, "housing", None) is None else housed_flexible_outputs)(model)
 
 
 KINDS = {
