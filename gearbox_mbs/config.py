@@ -30,7 +30,7 @@ from user_forces.wear import SEED_FULL_SCALE_DEPTH_M, SEED_VARIANTS
 from .beam_shaft import element_diameters, torsional_stiffness_nm_rad
 from .bifurcation_config import BifurcationConfig, parse_bifurcation
 from .errors import ConfigError
-from .housing_config import housing_spec, parse_housing
+from .housing_config import check_seat_gears, housing_spec, parse_housing
 
 DEFAULT_PRESET = "wind_turbine_rig"
 GEAR_NAMES = ("gear1", "gear2", "gear3", "gear4")
@@ -803,6 +803,7 @@ def parse_config(data: dict) -> GearboxConfig:
     if "housing" in data:
         housing = parse_housing(root.table("housing"))
         beams = tuple(model.flexible_shafts) if model.kind == "flexible" else ()
+        check_seat_gears(housing, beams)
         if len(stages) == 2:
             housing_spec(housing, stages, beams)  # refuses default seats that do not fit, unknown stage sensors
         if housing.enabled and model.kind == "lumped":

@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 from exudyn.itemInterface import SensorNode
 
-from .config import GEAR_NAMES, SHAFT_GEARS
+from .config import GEAR_NAMES, SHAFT_GEARS, GearboxConfig
 from .gearbox_flexible import (
     FlexibleGearbox,
     beam_free_coordinates,
@@ -39,14 +39,14 @@ from .housing_model import HousingSpec, accelerometer_matrix
 from .plant import GearboxPlant, bearing_springs, dof
 
 
-def beam_seat_names(plant: GearboxPlant, spec: HousingSpec) -> dict:
-    """{beam shaft: (housing seat name per beam seat)}: among the seats holding a gear of the
-    shaft, the one whose x / housing length is nearest the beam seat's position / shaft length
-    (ties: the first in the spec)."""
+def beam_seat_names(config: GearboxConfig, spec: HousingSpec) -> dict:
+    """{beam shaft: (housing seat name per beam seat)} of `config`'s flexible shafts on the
+    housing `spec`: among the seats holding a gear of the shaft, the one whose x / housing
+    length is nearest the beam seat's position / shaft length (ties: the first in the spec)."""
     out = {}
     length = spec.outer_m[0]
-    for name in flexible_shafts(plant.config):
-        shaft = plant.config.shaft(name)
+    for name in flexible_shafts(config):
+        shaft = config.shaft(name)
         positions = shaft_geometry(shaft).bearing_positions_m
         candidates = [s for s in spec.seats if s.gear in SHAFT_GEARS[name]]
         out[name] = tuple(
@@ -60,7 +60,7 @@ def _housing_parts(plant: GearboxPlant):
     reduced = _reduced(spec)
     beams = {GEAR_NAMES.index(g) for name in flexible_shafts(plant.config) for g in SHAFT_GEARS[name]}
     gear_seats = {GEAR_NAMES.index(s.gear): s.name for s in spec.seats if GEAR_NAMES.index(s.gear) not in beams}
-    return spec, reduced, gear_seats, beam_seat_names(plant, spec)
+    return spec, reduced, gear_seats, beam_seat_names(plant.config, spec)
 
 
 def build_housed_flexible_gearbox(

@@ -105,12 +105,30 @@ def _places(tables, outer_m, default_radius_m, gears=False):
     if gears and out:
         held = [s.gear for s in out]
         for gear in GEAR_NAMES:
-            if held.count(gear) != 1:
+            if held.count(gear) < 1:
                 raise ConfigError(
-                    f"[[housing.seat]] gear: {gear} is held by {held.count(gear)} seats; allowed each of "
-                    f"{', '.join(GEAR_NAMES)} in exactly one seat"
+                    f"[[housing.seat]] gear: {gear} is held by no seat; allowed each of "
+                    f"{', '.join(GEAR_NAMES)} in at least one seat"
                 )
     return tuple(out) if out else None
+
+
+def check_seat_gears(config_housing: HousingConfig, beam_shafts=()):
+    """ConfigError unless every gear off the beam shafts `beam_shafts` (the flexible variant's;
+    its bearing is at its centre) is in exactly one `[[housing.seat]]`; a beam shaft's gear may
+    be in several, its beam seats each taking the nearest along the shaft."""
+    from .config import GEAR_NAMES, SHAFT_GEARS
+
+    if config_housing.seats is None:
+        return
+    on_beams = {g for shaft in beam_shafts for g in SHAFT_GEARS[shaft]}
+    held = [s.gear for s in config_housing.seats]
+    for gear in GEAR_NAMES:
+        if gear not in on_beams and held.count(gear) != 1:
+            raise ConfigError(
+                f"[[housing.seat]] gear: {gear} is held by {held.count(gear)} seats; allowed each gear in exactly "
+                "one seat (a gear of a model.flexible_shafts beam under kind flexible: one or more)"
+            )
 
 
 def _axes(t):

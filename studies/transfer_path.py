@@ -65,11 +65,11 @@ def _severities(text):
 
 
 def case_config(config, model):
-    """`config` as model kind `model`: rigid3d on its `[housing]` enabled; lumped and flexible
-    without one (the housing is built for rigid3d only: their housing columns are nan)."""
+    """`config` as model kind `model`: rigid3d and flexible on its `[housing]` enabled; lumped
+    without one (it has no bearing seats: its housing columns are nan)."""
     data = copy.deepcopy(config.source)
     data.setdefault("model", {})["kind"] = model
-    if model == "rigid3d":
+    if model != "lumped":
         data.setdefault("housing", {})["enabled"] = True
     elif "housing" in data:
         data["housing"]["enabled"] = False
