@@ -158,6 +158,16 @@ def _housing(**section):
     return _set(("housing",), section)
 
 
+def _both(*edits):
+    """The edits applied in turn."""
+
+    def edit(data):
+        for e in edits:
+            e(data)
+
+    return edit
+
+
 D1, D2 = ("stage", 0, "driver"), ("stage", 1, "driven")
 NAN, INF = float("nan"), float("inf")
 
@@ -385,6 +395,17 @@ CONFIG_CASES = [
         "housing-seat-gear-twice",
         _housing(seat=[{"name": f"s{i}", "position_mm": [0, 90, 120], "gear": "gear1"} for i in range(4)]),
         "[[housing.seat]] gear",
+    ),
+    (
+        "housing-seat-rigid-gear-twice-under-flexible",
+        _both(
+            _flexible(),
+            _housing(
+                enabled=True,
+                seat=[{"name": f"s{i}", "position_mm": [8, 90, 120], "gear": f"gear{i % 4 + 1}"} for i in range(5)],
+            ),
+        ),
+        "[[housing.seat]] gear: gear1 is held by 2 seats",
     ),
 ]
 
