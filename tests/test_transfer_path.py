@@ -101,3 +101,16 @@ def test_wear_signature_reads_accepted_sidebands_only():
     assert math.isnan(features["1fm1-fr2"])
     assert math.isnan(features["1fm1+fr1"]) and math.isnan(features["1fm1-fr1"])
     assert features["rms"] == pytest.approx(np.sqrt(0.5 * (1 + 0.01)), rel=1e-3)
+
+
+def test_case_config_puts_both_3d_kinds_on_the_housing(tmp_path):
+    # The lumped model has no bearing seats; rigid3d and flexible carry the housing.
+    from gearbox_mbs.config import load_config
+
+    config = load_config(_tiny_config(tmp_path))
+    cases = {model: transfer_path.case_config(config, model) for model in ("lumped", "rigid3d", "flexible")}
+    assert {m: (c.model.kind, c.housing.enabled) for m, c in cases.items()} == {
+        "lumped": ("lumped", False),
+        "rigid3d": ("rigid3d", True),
+        "flexible": ("flexible", True),
+    }
