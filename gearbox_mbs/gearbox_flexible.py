@@ -245,8 +245,8 @@ def _add_beam(
         for axis, coordinate in SEAT_AXES:
             stiff = seat.axial_stiffness_n_m if axis == "z" else seat.radial_stiffness_n_m
             damp = seat.axial_damping_ns_m if axis == "z" else seat.radial_damping_ns_m
-            ground = b.ground_marker if seat_nodes is None else b._marker(seat_nodes[k], coordinate)
-            b._spring(f"{name}_seat{k}_{axis}", ground, b._marker(node, coordinate), stiff, damp)
+            housing = b.ground_marker if seat_nodes is None else b._marker(seat_nodes[k], coordinate)
+            b._spring(f"{name}_seat{k}_{axis}", housing, b._marker(node, coordinate), stiff, damp)
     coupling = None
     if rotor is not None:
         node = beam.coupling_nodes[0]
@@ -292,9 +292,10 @@ def static_deflections(plant: GearboxPlant) -> dict:
 
 
 def static_problem(plant: GearboxPlant, support: FlexibleGearbox):
-    """(K (m, m) N/m.., F (m,) N, N m) of `support` (a build without meshes, at rest): Exudyn's
-    linearized stiffness and the static mesh loads of the lumped `plant` on the beam gears'
-    nodes (through the coordinate adapter: forces and overturning moments)."""
+    """(K (m, m), F (m,)) over the ODE2 coordinates of `support` (a build without meshes):
+    Exudyn's linearized stiffness (N/m, N m/rad) and the static mesh loads (N, N m) of the
+    lumped `plant` on the beam gears' nodes (through the coordinate adapter: forces and
+    overturning moments)."""
     from .plant import static_state
     from .rigid3d_coordinates import node_forces
 
