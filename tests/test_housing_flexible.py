@@ -69,9 +69,8 @@ def test_a_rigid_shafts_gear_in_two_seats_is_refused():
         parse_config(_data(seat=seats))
 
 
-@pytest.fixture(scope="module")
-def housed_flexible_run():
-    """A flexible run on the housing, 8 ms at 4 kHz after 5 ms, the built model kept."""
+def _run(data):
+    """A flexible run of `data`, 8 ms at 4 kHz after 5 ms: (result, the built model)."""
     kind = model_kinds.KINDS["flexible"]
     kept = {}
 
@@ -82,8 +81,14 @@ def housed_flexible_run():
     patched = dict(model_kinds.KINDS, flexible=model_kinds.ModelKind(**{**vars(kind), "outputs": outputs}))
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(model_kinds, "KINDS", patched)
-        result = simulate(parse_config(_data()), duration_s=0.008, sample_rate_hz=4000.0)
+        result = simulate(parse_config(data), duration_s=0.008, sample_rate_hz=4000.0)
     return result, kept["model"]
+
+
+@pytest.fixture(scope="module")
+def housed_flexible_run():
+    """The preset's flexible run (the intermediate shaft a beam) on the housing."""
+    return _run(_data())
 
 
 @pytest.mark.slow
@@ -148,3 +153,22 @@ def test_summary_names_the_model_and_the_housing_signals(housed_flexible_run):
     }
     for name in names:
         assert np.all(np.isfinite(result.signals[name])) and np.std(result.signals[name]) > 0
+
+
+@pytest.mark.slow
+def test_every_shaft_a_beam_on_the_housing_keeps_the_balance_and_loads_both_walls():
+    # All three shafts beams: the input and output beams get their second default seat
+    # (input_rear, output_front) and load it; the balance holds as for one beam (0.5 %, the
+    # issue's; measured 8.7e-6), and Exudyn's housing accelerations match the six seats' loads.
+    result, model = _run(_data(["input", "intermediate", "output"]))
+    assert result.summary["energy_balance_error"] < 0.005
+    parts = model.housing
+    assert parts.gear_seats == {}
+    assert parts.beam_seats["input"] == ("input_front", "input_rear")
+    assert parts.beam_seats["output"] == ("output_front", "output_rear")
+    states = model.stored_states()
+    q, v, a = housing_states(model)
+    loads = bearing_seat_loads(model, states, q, v)
+    expected = housing_accelerations(parts.reduced, q, v, loads)
+    assert np.max(np.abs(expected[1:] - a[1:])) < 1e-9 * np.max(np.abs(a))
+    assert np.all(np.abs(loads[0]).reshape(-1, 6)[:, :3].max(axis=1) > 1.0)
