@@ -56,6 +56,7 @@ def beam_seat_names(config: GearboxConfig, spec: HousingSpec) -> dict:
 
 
 def _housing_parts(plant: GearboxPlant):
+    # (spec, reduced housing, {rigid gear index: seat name}, beam_seat_names)
     spec = housing_spec(plant.config.housing, plant.config.stages, flexible_shafts(plant.config))
     reduced = _reduced(spec)
     beams = {GEAR_NAMES.index(g) for name in flexible_shafts(plant.config) for g in SHAFT_GEARS[name]}
@@ -70,8 +71,9 @@ def build_housed_flexible_gearbox(
     housing; the returned model carries `housing` (gearbox_housing.HousingParts, its
     `beam_seats` filled). State sensors every `output_period_s` s (None: none); `meshes=False`
     leaves the meshes out; `static_start`: beams, rigid gears and housing start at their joint
-    static state (`static_support_state`), else the beams as gearbox_flexible's without it
-    and the housing undeflected."""
+    static state (`static_support_state`), else the beam nodes at the lumped gears' static
+    displacements interpolated along the shaft (gearbox_flexible's start without it), the
+    housing undeflected."""
     spec, reduced, gear_seats, beam_seats = _housing_parts(plant)
     deflections, q_housing = {}, None
     if static_start:
