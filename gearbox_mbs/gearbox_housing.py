@@ -142,6 +142,18 @@ def housing_states(model: Rigid3dGearbox):
     )
 
 
+def gear_seat_springs(model: Rigid3dGearbox):
+    """Each rigid gear's bearing spring on a housing seat: (plant coordinate j of the gear's
+    axis, housing coordinate of the seat's axis, k N/m, c N s/m). A beam gear's bearings are at
+    its beam's seats (`seat_springs`)."""
+    parts = model.housing
+    seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
+    for j, k, c in bearing_springs(model.plant):
+        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
+        if gear in parts.gear_seats:
+            yield j, seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]], k, c
+
+
 def seat_springs(model: Rigid3dGearbox, states: Rigid3dStates):
     """Each spring-damper from a body to a housing seat: (housing coordinate of the seat's axis,
     k N/m, c N s/m, body displacement (n,) m, body velocity (n,) m/s) on the stored states'
@@ -149,11 +161,8 @@ def seat_springs(model: Rigid3dGearbox, states: Rigid3dStates):
     beam nodes' seat sensors)."""
     parts = model.housing
     seat_coordinate = {name: 6 * k for k, name in enumerate(parts.reduced.seat_names)}
-    for j, k, c in bearing_springs(model.plant):
-        gear, axis = divmod(j, 4)  # plant.dof: x, y, z, theta per gear
-        if gear in parts.gear_seats:  # a beam gear's bearings are at the beam's seats
-            seat = seat_coordinate[parts.gear_seats[gear]] + PLANT_AXIS_COORDINATE["xyz"[axis]]
-            yield seat, k, c, states.q[:, j], states.v[:, j]
+    for j, seat, k, c in gear_seat_springs(model):
+        yield seat, k, c, states.q[:, j], states.v[:, j]
     mbs = model.mbs
     for beam in getattr(model, "beams", ()):
         for name, seat, (s_q, s_v) in zip(parts.beam_seats[beam.name], beam.seats, beam.seat_sensors):
@@ -198,6 +207,20 @@ def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
         stored += 0.5 * k * ((qb - qs) ** 2 - qb**2)
         loss += c * ((vb - vs) ** 2 - vb**2)
     return signals, stored, loss
+
+
+def seat_acceleration_offset(model: Rigid3dGearbox, states: Rigid3dStates) -> np.ndarray:
+    """(n, 18) m/s^2 to add to the gear centres' force-over-mass accelerations
+    (simulation.output_accelerations, which takes each bearing to the ground): a bearing on a
+    seat pulls with -k (q_gear - q_seat) - c (v_gear - v_seat), so its gear gains
+    (k q_seat + c v_seat) / m on that axis. Rigid gears' bearings only: a beam gear's
+    accelerations are Exudyn's own (gearbox_flexible)."""
+    q, v, _ = housing_states(model)
+    offset = np.zeros_like(states.q)
+    mass = model.plant.mass_vector
+    for j, seat, k, c in gear_seat_springs(model):
+        offset[:, j] += (k * q[:, seat] + c * v[:, seat]) / mass[j]
+    return offset
 
 
 def linearized_system_matrix(plant: GearboxPlant) -> np.ndarray:

@@ -33,7 +33,10 @@ class ModelOutputs:
     variant's elements beyond the lumped bearings and shafts; `extra`: further coordinates kept
     in the result, name (with unit) -> (n, k) array; `signals`: further output signals, name
     (with unit) -> (n,) array (the housing accelerometers); `stage_sensors`: the (stage 1,
-    stage 2) signals for spectra when not the gear-centre ones."""
+    stage 2) signals for spectra when not the gear-centre ones; `acceleration_offset` (n, 18)
+    m/s^2 or None: added to the force-over-mass accelerations, the share of the bearing forces
+    that the moving seats carry (k q_seat + c v_seat over the gear mass) when the bearings sit
+    on a housing instead of the ground."""
 
     t: np.ndarray
     q: np.ndarray
@@ -47,6 +50,7 @@ class ModelOutputs:
     extra: dict = field(default_factory=dict)
     signals: dict = field(default_factory=dict)
     stage_sensors: tuple | None = None
+    acceleration_offset: np.ndarray | None = None
 
     def select(self, mask) -> ModelOutputs:
         """The same outputs at the samples `mask` selects (boolean or index array)."""
@@ -126,12 +130,13 @@ def _rigid3d_outputs(model):
     states = model.stored_states()
     mesh_q, mesh_v = mesh_point_states(model, states)
     stored, loss = tilt_energy_terms(model, states)
-    signals, stage_sensors = {}, None
+    signals, stage_sensors, offset = {}, None, None
     if getattr(model, "housing", None) is not None:
-        from .gearbox_housing import housing_outputs
+        from .gearbox_housing import housing_outputs, seat_acceleration_offset
 
         signals, housing_stored, housing_loss = housing_outputs(model, states)
         stored, loss, stage_sensors = stored + housing_stored, loss + housing_loss, model.housing.stage_sensors
+        offset = seat_acceleration_offset(model, states)
     return ModelOutputs(
         states.t,
         states.q,
@@ -145,6 +150,7 @@ def _rigid3d_outputs(model):
         {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
         signals,
         stage_sensors,
+        offset,
     )
 
 

@@ -639,10 +639,11 @@ def output_accelerations(plant: GearboxPlant, q, v, meshes, driver_torque_nm, lo
     return f / plant.mass_vector
 
 
-def sensor_signals(plant: GearboxPlant, q, v, meshes=None, accelerations=None, t=None):
+def sensor_signals(plant: GearboxPlant, q, v, meshes=None, accelerations=None, t=None, acceleration_offset=None):
     """The named sensors (see README) from plant coordinate arrays q, v (n, 18) at times t
     (n,) s (needed with a time-varying drive); the accelerations (n, 18) those given (a variant
-    that stores them) or `output_accelerations`."""
+    that stores them) or `output_accelerations` plus `acceleration_offset` (n, 18) m/s^2 (the
+    seats' share of the bearing forces when the bearings sit on a housing)."""
     topo = plant.topology
     meshes = mesh_signals(plant, q, v) if meshes is None else meshes
     driver_torque = driver_torque_nm(plant, t, v[:, DRIVER])
@@ -650,6 +651,8 @@ def sensor_signals(plant: GearboxPlant, q, v, meshes=None, accelerations=None, t
     a = accelerations
     if a is None:
         a = output_accelerations(plant, q, v, meshes, driver_torque, load_torque)
+        if acceleration_offset is not None:
+            a = a + acceleration_offset
     signals = {name: a[:, dof(i, "y")] for i, name in enumerate(topo.vibration_sensors)}
     for stage, sig in zip(topo.stages, meshes):
         signals[topo.te_sensor(stage)] = sig.te_m
@@ -685,7 +688,8 @@ def _partial_result(plant, out: ModelOutputs, wall, settle_s):
 def _signals(plant, out: ModelOutputs, meshes=None):
     """The named sensors of ModelOutputs `out` (`sensor_signals` on its mesh-point states)."""
     meshes = mesh_signals(plant, out.mesh_q, out.mesh_v) if meshes is None else meshes
-    return {**sensor_signals(plant, out.q, out.v, meshes, out.accelerations, out.t), **out.signals}
+    signals = sensor_signals(plant, out.q, out.v, meshes, out.accelerations, out.t, out.acceleration_offset)
+    return {**signals, **out.signals}
 
 
 def _result(plant, out: ModelOutputs, fs, window, wall, limit, freqs):

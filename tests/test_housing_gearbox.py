@@ -105,3 +105,44 @@ def test_spectrum_figure_shows_the_housing_and_the_gear_centres(housed_run):
         assert any(t.startswith(f"{sensor}: spectrogram") for t in titles), sensor
     assert "housing_intermediate_front_acc_z_m_s2" in accelerations
     assert {"gear2_acc_y_m_s2", "gear3_acc_y_m_s2"} <= set(accelerations)
+
+
+def test_gear_centre_accelerations_on_the_housing_are_exudyns():
+    """On the housing a bearing pulls with -k (q_gear - q_seat) - c (v_gear - v_seat): the gear
+    centres' force-over-mass accelerations (simulation.output_accelerations, bearings to the
+    ground) plus the seats' share (gearbox_housing.seat_acceleration_offset) equal Exudyn's own
+    end-of-step accelerations of the same run, to rounding (1e-9 of the largest). Without the
+    seats' share they would not: the offset is checked to matter."""
+    import exudyn as exu
+    from exudyn.itemInterface import SensorNode
+
+    from gearbox_mbs.gearbox_housing import build_housed_gearbox
+    from gearbox_mbs.plant import gearbox_plant
+    from gearbox_mbs.simulation import _signals
+
+    plant = gearbox_plant(_config())
+    h = 5e-6
+    model = build_housed_gearbox(plant, h)
+    mbs = model.mbs
+    out = exu.OutputVariableType.Coordinates_tt
+    acc = [
+        mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out)) for n in model.gear_nodes
+    ]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.numberOfSteps, ss.timeIntegration.endTime = 200, 200 * h
+    ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
+    ss.solution.sensors.writePeriod = h
+    ss.timeIntegration.verboseMode = 0
+    ss.solution.file.write = False
+    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+    outputs = model_kinds.KINDS["rigid3d"].outputs(model)
+    signals = _signals(plant, outputs)
+    share = 0.0
+    for i, sensor in enumerate(acc):
+        exudyn_y = mbs.GetSensorStoredData(sensor)[1:, 3]  # time, X, Y, Z: plant y is Exudyn Z
+        ours = signals[f"gear{i + 1}_acc_y_m_s2"][1:]
+        scale = np.abs(exudyn_y).max()
+        assert np.allclose(ours, exudyn_y, rtol=0.0, atol=1e-9 * scale)
+        share = max(share, np.abs(outputs.acceleration_offset[1:, 4 * i + 1]).max() / scale)
+    assert share > 1e-3
