@@ -111,14 +111,21 @@ def variant_frequencies_hz(plant, mesh_stiffness_n_m):
     """(frequencies, n): undamped natural frequencies (Hz, ascending, rigid-body modes below 0.1 Hz excluded) of
     the 3D kind `plant.config.model.kind` (rigid3d or flexible), its meshes linearized at
     `mesh_stiffness_n_m` (N/m, one per mesh): the eigenvalues of M^-1 K from Exudyn's
-    linearized system (gearbox_rigid3d / gearbox_flexible `linearized_matrices`). Gyroscopic
+    linearized system (gearbox_rigid3d / gearbox_flexible `linearized_matrices`, on the housing
+    when `[housing]` is enabled). Gyroscopic
     terms are left out with the damping: Exudyn's velocity matrix holds both (docs/model.md,
     "Campbell diagram of the 3D kinds")."""
+    from .gearbox_housing import has_housing
+
+    housed = has_housing(plant)
     if plant.config.model.kind == "flexible":
         from .gearbox_flexible import linearized_matrices
+        from .gearbox_flexible_housing import build_housed_flexible_gearbox as housed_build
     else:
+        from .gearbox_housing import build_housed_gearbox as housed_build
         from .gearbox_rigid3d import linearized_matrices
-    m, k, _ = linearized_matrices(plant, mesh_stiffness_n_m=list(mesh_stiffness_n_m))
+    build = {"build": housed_build} if housed else {}  # on the housing: its modes join the diagram
+    m, k, _ = linearized_matrices(plant, mesh_stiffness_n_m=list(mesh_stiffness_n_m), **build)
     omega2 = np.linalg.eigvals(np.linalg.solve(m, k)).real
     f = np.sqrt(np.clip(omega2, 0.0, None)) / (2 * math.pi)
     return np.sort(f[f > 0.1]), len(m)
