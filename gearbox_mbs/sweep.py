@@ -66,6 +66,9 @@ BASE_COLUMNS = [
     "wall_time_s",
 ]
 INDICATORS = ["rms", "kurtosis", "fm0", "fm4", "na4", "ser"]
+# summary.json `contact` of each stage: how much of the record the teeth spent apart or on the
+# back flanks (a sweep over load or backlash shows where the mesh starts to rattle).
+CONTACT_COLUMNS = ["separated_fraction", "back_fraction", "separations"]
 MANIFEST_NAME = "sweep_manifest.json"
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 # Thread-count setters of the OpenBLAS builds numpy and scipy wheels bundle (64-bit and 32-bit
@@ -86,7 +89,8 @@ def feature_columns():
             cols.append(f"amp_{n}fm{s}")
             for k in shafts:
                 cols += [f"amp_{n}fm{s}+fr{k}", f"amp_{n}fm{s}-fr{k}"]
-    return cols + [f"stage1_{name}" for name in INDICATORS]
+    cols += [f"stage1_{name}" for name in INDICATORS]
+    return cols + [f"stage{s}_{name}" for s in TOPOLOGY.stages for name in CONTACT_COLUMNS]
 
 
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
@@ -242,6 +246,9 @@ def case_features(result):
     }
     for p in s["spectrum_peaks"]:
         row[f"amp_{p['label']}"] = p["amplitude"]
+    for stage, contact in s.get("contact", {}).items():
+        for name in CONTACT_COLUMNS:
+            row[f"{stage}_{name}"] = contact[name]
     fs = s["sample_rate_hz"]
     fm1, fm2 = s["mesh_frequency_hz"]["stage1"], s["mesh_frequency_hz"]["stage2"]
     topo = result.plant.topology

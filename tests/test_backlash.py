@@ -400,3 +400,17 @@ def test_impact_restitution_of_the_contact_law(plant, zeta):
     assert -exit_velocity / v0 == pytest.approx(expected, rel=1e-6)
     # Kelvin-Voigt without the no-pull rule would give exp(-pi beta / omega): a different number.
     assert abs(expected - math.exp(-math.pi * beta / omega)) > 1e-3
+
+
+@pytest.mark.slow
+def test_sweep_row_carries_the_rattle_contact_statistics(rattle):
+    """A sweep's row (sweep.case_features) holds each stage's summary.json `contact` figures, so
+    a sweep over load or backlash tabulates where the mesh starts to rattle."""
+    from gearbox_mbs.sweep import case_features
+
+    row = case_features(rattle)
+    for stage in ("stage1", "stage2"):
+        c = rattle.summary["contact"][stage]
+        assert row[f"{stage}_separated_fraction"] == c["separated_fraction"] > 0.01
+        assert row[f"{stage}_back_fraction"] == c["back_fraction"] > 0.01
+        assert row[f"{stage}_separations"] == c["separations"] >= 2

@@ -52,6 +52,11 @@ def test_three_case_sweep_writes_one_row_and_run_directory_per_case(three_case_s
     for r in table:
         assert (out / r["case"] / "summary.json").is_file()
         assert float(r["driver_power_w"]) > 7000.0  # about 7.4 kW at the preset's operating point
+        # Loaded at 355 N m the teeth never leave the drive flanks (the stage-1 normal force
+        # stays within about 1 % of its mean), so the contact columns read no separation.
+        for stage in ("stage1", "stage2"):
+            assert float(r[f"{stage}_separated_fraction"]) == 0.0
+            assert float(r[f"{stage}_back_fraction"]) == 0.0 and int(r[f"{stage}_separations"]) == 0
     assert (out / "sweep.png").is_file()
 
 
