@@ -55,3 +55,43 @@ def test_runup_refuses_another_kind_of_folder(tmp_path):
     assert run_cli("campbell", "--speeds-rpm", "100:200:2", "--out", out, "--quiet").returncode == 0
     proc = run_cli("runup", "--start-rpm", 1200, "--end-rpm", 1400, "--ramp-time", 0.12, "--out", out)
     assert_one_line_error(proc, "--out", "campbell")
+
+
+def test_diverging_runup_exits_1_and_keeps_the_partial_run(tmp_path, monkeypatch, capsys):
+    """As simulate does: a mesh that fails part-way (a 2 kN m torque appears on gear 2 once the
+    input has turned 0.5 rad, so the speeds run away) gives exit 1, one line on stderr, and the
+    folder with the states until the divergence, summary.json marked failed (no order analysis)."""
+    import warnings
+
+    import gearbox_mbs.mesh_connector as mesh_connector
+    from gearbox_mbs.commands import main
+
+    original = mesh_connector.connector_forces
+
+    def patched(meshes):
+        forces = original(meshes)
+        if meshes[0].driver != 0:
+            return forces
+
+        def broken(q, v):
+            out = forces(q, v)
+            if q[2] >= 0.5:
+                out[6] += 2000.0
+            return out
+
+        return broken
+
+    monkeypatch.setattr(mesh_connector, "connector_forces", patched)
+    out = tmp_path / "ru"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        rc = main(
+            ["runup", "--start-rpm", "1200", "--end-rpm", "1400", "--ramp-time", "0.12", "--out", str(out), "--quiet"]
+        )
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err
+    assert len([line for line in err.strip().splitlines() if "simulation failed" in line]) == 1, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed"
+    with np.load(out / "result.npz") as npz:
+        assert len(npz["t"]) > 10

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 from ..config import (
     DEFAULT_PRESET,
@@ -11,8 +12,9 @@ from ..config import (
     load_file_data,
     load_preset_data,
 )
-from ..errors import ConfigError
+from ..errors import ConfigError, SimulationFailed
 from ..output_dirs import prepare_output_dir
+from ..run_files import write_run_directory
 from .arguments import (
     checked_model_kind,
     config_args,
@@ -120,7 +122,14 @@ def run(args) -> int:
     checked_model_kind(config, args)
     check_revolutions(config)
     prepare_output_dir("--out", args.out, "runup")
-    result = simulate(config, progress=not args.quiet)  # a divergence: exit 1, nothing written
+    try:
+        result = simulate(config, progress=not args.quiet)
+    except SimulationFailed as e:
+        # As simulate does: the states until the divergence, marked failed, no order analysis.
+        if e.partial is not None:
+            write_run_directory(args.out, e.partial, config.source, figures=False, kind="runup")
+            print(f"gearbox-mbs: partial results kept in {args.out} (marked failed in summary.json)", file=sys.stderr)
+        raise
     analysed = analyse_runup(result, config)
     summary = runup_summary(result, config, analysed)
     write_runup_directory(args.out, result, analysed, summary, config.source)
