@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 from cli_runner import REPO, assert_one_line_error, run_cli
 
+from tests.solver_helpers import breaking_connector
+
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DURATION = 0.1
 VIBRATION = [f"gear{i}_acc_y_m_s2" for i in range(1, 5)]
@@ -167,23 +169,11 @@ def test_diverging_run_exits_1_and_keeps_the_partial_run(tmp_path, monkeypatch, 
     import gearbox_mbs.mesh_connector as mesh_connector
     from gearbox_mbs.commands import main
 
-    original = mesh_connector.connector_forces
-
-    def patched(meshes):
-        forces = original(meshes)  # stage 1's 8 coordinates first
-        if meshes[0].driver != 0:
-            return forces
-        limit = 202.0 * math.pi / 30 * 0.25
-
-        def broken(q, v):
-            out = forces(q, v)
-            if q[2] >= limit:
-                out[6] += 2000.0
-            return out
-
-        return broken
-
-    monkeypatch.setattr(mesh_connector, "connector_forces", patched)
+    monkeypatch.setattr(
+        mesh_connector,
+        "connector_forces",
+        breaking_connector(mesh_connector.connector_forces, 202.0 * math.pi / 30 * 0.25),
+    )
     out = tmp_path / "run"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)

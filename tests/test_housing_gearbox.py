@@ -11,6 +11,7 @@ from gearbox_mbs.gearbox_housing import bearing_seat_loads, housing_states, stat
 from gearbox_mbs.housing_exudyn import housing_accelerations, static_deflection
 from gearbox_mbs.plots import plot_spectrum
 from gearbox_mbs.simulation import simulate
+from tests.solver_helpers import solve_recording_node_accelerations
 
 # A coarse housing and a short record at a low output rate: the step then follows the gears'
 # stability limit, not the accuracy of the housing's 20 kHz seat modes (2-3 s on a quiet core).
@@ -113,9 +114,6 @@ def test_gear_centre_accelerations_on_the_housing_are_exudyns():
     ground) plus the seats' share (gearbox_housing.seat_acceleration_offset) equal Exudyn's own
     end-of-step accelerations of the same run, to rounding (1e-9 of the largest). Without the
     seats' share they would not: the offset is checked to matter."""
-    import exudyn as exu
-    from exudyn.itemInterface import SensorNode
-
     from gearbox_mbs.gearbox_housing import build_housed_gearbox
     from gearbox_mbs.plant import gearbox_plant
     from gearbox_mbs.simulation import _signals
@@ -123,24 +121,12 @@ def test_gear_centre_accelerations_on_the_housing_are_exudyns():
     plant = gearbox_plant(_config())
     h = 5e-6
     model = build_housed_gearbox(plant, h)
-    mbs = model.mbs
-    out = exu.OutputVariableType.Coordinates_tt
-    acc = [
-        mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out)) for n in model.gear_nodes
-    ]
-    mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.timeIntegration.numberOfSteps, ss.timeIntegration.endTime = 200, 200 * h
-    ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
-    ss.solution.sensors.writePeriod = h
-    ss.timeIntegration.verboseMode = 0
-    ss.solution.file.write = False
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+    stored = solve_recording_node_accelerations(model, 200, h)
     outputs = model_kinds.KINDS["rigid3d"].outputs(model)
     signals = _signals(plant, outputs)
     share = 0.0
-    for i, sensor in enumerate(acc):
-        exudyn_y = mbs.GetSensorStoredData(sensor)[1:, 3]  # time, X, Y, Z: plant y is Exudyn Z
+    for i, data in enumerate(stored):
+        exudyn_y = data[1:, 3]  # time, X, Y, Z: plant y is Exudyn Z
         ours = signals[f"gear{i + 1}_acc_y_m_s2"][1:]
         scale = np.abs(exudyn_y).max()
         assert np.allclose(ours, exudyn_y, rtol=0.0, atol=1e-9 * scale)

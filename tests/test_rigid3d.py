@@ -12,7 +12,6 @@ import math
 import numpy as np
 import pytest
 from cli_runner import run_cli
-from exudyn.itemInterface import SensorNode
 from exudyn.solver import ComputeLinearizedSystem
 
 from gearbox_mbs.config import ConfigError, ShaftConfig, load_config, load_preset_data, parse_config
@@ -39,6 +38,7 @@ from gearbox_mbs.rigid3d_coordinates import (
 )
 from gearbox_mbs.simulation import mesh_signals, sensor_signals, simulate
 from gearbox_mbs.validation import compare
+from tests.solver_helpers import solve_recording_node_accelerations
 
 RNG = np.random.default_rng(12)
 # A gear many revolutions on, tilted by up to 1 mrad and displaced by tens of um, spinning fast
@@ -344,24 +344,12 @@ def test_gear_centre_accelerations_are_exudyns(plant):
     # forces (1e-9 of the largest acceleration).
     h = 1e-5
     model = build_rigid3d_gearbox(plant, h)
-    mbs = model.mbs
-    out = exu.OutputVariableType.Coordinates_tt
-    acc = [
-        mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=out)) for n in model.gear_nodes
-    ]
-    mbs.Assemble()
-    ss = exu.SimulationSettings()
-    ss.timeIntegration.numberOfSteps, ss.timeIntegration.endTime = 300, 300 * h
-    ss.timeIntegration.explicit.computeEndOfStepAccelerations = True
-    ss.solution.sensors.writePeriod = h
-    ss.timeIntegration.verboseMode = 0
-    ss.solution.file.write = False  # no solution file in the working directory
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+    stored = solve_recording_node_accelerations(model, 300, h)
     states = model.stored_states()
     mesh_q, mesh_v = mesh_point_states(model, states)
     signals = sensor_signals(plant, states.q, states.v, mesh_signals(plant, mesh_q, mesh_v))
-    for i, sensor in enumerate(acc):
-        exudyn_y = mbs.GetSensorStoredData(sensor)[:, 3]  # time, X, Y, Z, ...: plant y is Exudyn Z
+    for i, data in enumerate(stored):
+        exudyn_y = data[:, 3]  # time, X, Y, Z, ...: plant y is Exudyn Z
         ours = signals[f"gear{i + 1}_acc_y_m_s2"]
         assert np.allclose(ours[1:], exudyn_y[1:], rtol=0.0, atol=1e-9 * np.abs(exudyn_y).max())
 

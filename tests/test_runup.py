@@ -6,6 +6,7 @@ import json
 import numpy as np
 
 from tests.cli_runner import assert_one_line_error, run_cli
+from tests.solver_helpers import breaking_connector
 
 
 def test_short_runup_writes_its_folder_and_summary(tmp_path):
@@ -66,22 +67,7 @@ def test_diverging_runup_exits_1_and_keeps_the_partial_run(tmp_path, monkeypatch
     import gearbox_mbs.mesh_connector as mesh_connector
     from gearbox_mbs.commands import main
 
-    original = mesh_connector.connector_forces
-
-    def patched(meshes):
-        forces = original(meshes)
-        if meshes[0].driver != 0:
-            return forces
-
-        def broken(q, v):
-            out = forces(q, v)
-            if q[2] >= 0.5:
-                out[6] += 2000.0
-            return out
-
-        return broken
-
-    monkeypatch.setattr(mesh_connector, "connector_forces", patched)
+    monkeypatch.setattr(mesh_connector, "connector_forces", breaking_connector(mesh_connector.connector_forces, 0.5))
     out = tmp_path / "ru"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
