@@ -36,7 +36,7 @@ from scipy.interpolate import CubicSpline
 from . import __version__, poincare
 from .config import GearboxConfig, load_config, parse_config, set_dotted, to_toml
 from .errors import ConfigError, SimulationFailed
-from .output_dirs import BIFURCATION_FILE, clean_leftovers, commit_dir, make_temp_dir, prepare_output_dir, write_marker
+from .output_dirs import BIFURCATION_FILE, commit_dir, open_job_dir, prepare_output_dir
 
 MANIFEST_NAME = "bifurcation_manifest.json"
 UNITS = {"speed": "rpm", "torque": "N m"}
@@ -353,15 +353,8 @@ def run_bifurcation(
         if difference:
             raise ConfigError(difference)
     # Nothing is written before this line.
-    replacing = state == "ours" and not resume
-    if replacing:
-        target = make_temp_dir(out, "bifurcation")
-    else:
-        target = out
-        out.mkdir(parents=True, exist_ok=True)
-        if state != "ours":
-            write_marker(out, "bifurcation")
-        clean_leftovers(out)
+    target, replacing = open_job_dir(out, "bifurcation", state, resume)
+    if not replacing:
         for tmp in out.glob("*.tmp"):  # a killed run's unfinished file; every record is whole
             if BIFURCATION_FILE.match(tmp.name):
                 tmp.unlink()

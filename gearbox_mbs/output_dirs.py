@@ -198,6 +198,22 @@ def make_temp_dir(out, kind: str) -> Path:
     return tmp
 
 
+def open_job_dir(out, kind: str, state: str, resume: bool) -> tuple[Path, bool]:
+    """Where a resumable job (a sweep, a bifurcation) writes, once its input is checked:
+    `state` is prepare_output_dir's answer for `out`. A rerun over an earlier folder of ours
+    grows in a temporary sibling (`commit_dir` swaps it in at the end, so the earlier one stays
+    whole until then); a new folder, or ours with `resume`, is written in place, marked, with a
+    killed run's leftovers cleaned. Returns (target folder, whether it replaces `out`)."""
+    out = Path(out)
+    if state == "ours" and not resume:
+        return make_temp_dir(out, kind), True
+    out.mkdir(parents=True, exist_ok=True)
+    if state != "ours":
+        write_marker(out, kind)
+    clean_leftovers(out)  # a killed job's temporary folders (the sweep's case folders)
+    return out, False
+
+
 def commit_dir(tmp, out, flag: str, kind: str) -> Path:
     """Put the finished folder `tmp` in place at `out`, replacing an empty folder or an earlier
     one of this program of `kind` (checked again here: the disk may have changed meanwhile).

@@ -46,11 +46,9 @@ from .errors import ConfigError
 from .model_kinds import model_kind
 from .output_dirs import (
     child_dir,
-    clean_leftovers,
     commit_dir,
-    make_temp_dir,
+    open_job_dir,
     prepare_output_dir,
-    write_marker,
 )
 from .plant import TOPOLOGY
 
@@ -407,15 +405,7 @@ def run_sweep(
         if difference:
             raise ConfigError(difference)
     # Nothing is written before this line.
-    replacing = state == "ours" and not resume
-    if replacing:
-        target = make_temp_dir(out, "sweep")
-    else:
-        target = out
-        out.mkdir(parents=True, exist_ok=True)
-        if state != "ours":
-            write_marker(out, "sweep")
-        clean_leftovers(out)  # case folders of a killed sweep's workers
+    target, replacing = open_job_dir(out, "sweep", state, resume)
     specs = [
         {
             "name": name,
