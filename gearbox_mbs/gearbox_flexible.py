@@ -495,25 +495,19 @@ def linearized_system_matrix(plant: GearboxPlant, build=None) -> np.ndarray:
     return rigid3d_linearized_system_matrix(plant, build=_undeflected(build or build_flexible_gearbox))
 
 
-def flexible_outputs(model: FlexibleGearbox):
-    """The run's ModelOutputs: rigid3d's (gear nodes, rotors, tilt springs) plus the beams'
-    kinetic and strain energy and the seats' spring energy and damper power."""
-    from .gearbox_rigid3d import kinetic_energy_j, mesh_point_states, tilt_energy_terms
-    from .model_kinds import ModelOutputs
+def flexible_outputs(model: FlexibleGearbox, states=None):
+    """The run's ModelOutputs from its stored states (`states`, default model.stored_states()):
+    rigid3d's (gear nodes, rotors, tilt springs) with the gears' accelerations Exudyn's own, plus
+    the beams' kinetic and strain energy and the seats' spring energy and damper power."""
+    from .gearbox_rigid3d import rigid3d_outputs
 
-    states = model.stored_states()
-    mesh_q, mesh_v = mesh_point_states(model, states)
-    tilt_stored, tilt_loss = tilt_energy_terms(model, states)
+    states = model.stored_states() if states is None else states
+    out = rigid3d_outputs(model, states)
     beam_kinetic, beam_stored, seat_loss = beam_energy_terms(model, states.t, states.q)
-    return ModelOutputs(
-        states.t,
-        states.q,
-        states.v,
-        mesh_q,
-        mesh_v,
-        stored_accelerations(model),
-        kinetic_energy_j(model, states) + beam_kinetic,
-        tilt_stored + beam_stored,
-        tilt_loss + seat_loss,
-        {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
+    return dataclasses.replace(
+        out,
+        accelerations=stored_accelerations(model),
+        kinetic_energy_j=out.kinetic_energy_j + beam_kinetic,
+        extra_stored_j=out.extra_stored_j + beam_stored,
+        extra_loss_w=out.extra_loss_w + seat_loss,
     )

@@ -166,8 +166,9 @@ def housed_flexible_outputs(model: FlexibleGearbox):
     """The run's ModelOutputs: the flexible variant's, plus the housing's signals, stage
     sensors, energy and the correction of every seat spring to body minus seat
     (gearbox_housing.housing_outputs)."""
-    out = flexible_outputs(model)
-    signals, stored, loss = housing_outputs(model, model.stored_states())
+    states = model.stored_states()
+    out = flexible_outputs(model, states)
+    signals, stored, loss = housing_outputs(model, states)
     return dataclasses.replace(
         out,
         extra_stored_j=out.extra_stored_j + stored,

@@ -209,6 +209,25 @@ def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
     return signals, stored, loss
 
 
+def housed_outputs(model: Rigid3dGearbox):
+    """The run's ModelOutputs on the housing: rigid3d's, plus the housing's signals, stage
+    sensors and energies (`housing_outputs`) and the seats' share of the gear centres'
+    accelerations (`seat_acceleration_offset`)."""
+    from .gearbox_rigid3d import rigid3d_outputs
+
+    states = model.stored_states()
+    out = rigid3d_outputs(model, states)
+    signals, stored, loss = housing_outputs(model, states)
+    return dataclasses.replace(
+        out,
+        extra_stored_j=out.extra_stored_j + stored,
+        extra_loss_w=out.extra_loss_w + loss,
+        signals=signals,
+        stage_sensors=model.housing.stage_sensors,
+        acceleration_offset=seat_acceleration_offset(model, states),
+    )
+
+
 def seat_acceleration_offset(model: Rigid3dGearbox, states: Rigid3dStates) -> np.ndarray:
     """(n, 18) m/s^2 to add to the gear centres' force-over-mass accelerations
     (simulation.output_accelerations, which takes each bearing to the ground): a bearing on a

@@ -477,6 +477,30 @@ def _te(model, mesh, q):
     return float(mesh.kinematics.transmission_error(coords))
 
 
+def rigid3d_outputs(model: Rigid3dGearbox, states: Rigid3dStates | None = None):
+    """The run's ModelOutputs from its stored states (`states`, default model.stored_states()):
+    plant coordinates, the mesh points' states, the 3D kinetic energy, the tilt springs' energy
+    and dampers' power, the tilts kept; the gear centres' accelerations are left to the lumped
+    model's force over mass (simulation.output_accelerations)."""
+    from .model_kinds import ModelOutputs
+
+    states = model.stored_states() if states is None else states
+    mesh_q, mesh_v = mesh_point_states(model, states)
+    stored, loss = tilt_energy_terms(model, states)
+    return ModelOutputs(
+        states.t,
+        states.q,
+        states.v,
+        mesh_q,
+        mesh_v,
+        None,
+        kinetic_energy_j(model, states),
+        stored,
+        loss,
+        {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
+    )
+
+
 def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, build=None):
     """(M, K, C) (n x n, SI) of the rigid3d gearbox (as `build`, default build_rigid3d_gearbox,
     makes it: the housed gearbox passes its own) linearized at its initial state, each mesh

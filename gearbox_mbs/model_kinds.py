@@ -125,33 +125,13 @@ def _rigid3d_linearized(plant):
 
 
 def _rigid3d_outputs(model):
-    from .gearbox_rigid3d import kinetic_energy_j, mesh_point_states, tilt_energy_terms
-
-    states = model.stored_states()
-    mesh_q, mesh_v = mesh_point_states(model, states)
-    stored, loss = tilt_energy_terms(model, states)
-    signals, stage_sensors, offset = {}, None, None
     if getattr(model, "housing", None) is not None:
-        from .gearbox_housing import housing_outputs, seat_acceleration_offset
+        from .gearbox_housing import housed_outputs
 
-        signals, housing_stored, housing_loss = housing_outputs(model, states)
-        stored, loss, stage_sensors = stored + housing_stored, loss + housing_loss, model.housing.stage_sensors
-        offset = seat_acceleration_offset(model, states)
-    return ModelOutputs(
-        states.t,
-        states.q,
-        states.v,
-        mesh_q,
-        mesh_v,
-        None,  # the gear centres' accelerations are the lumped model's force over mass
-        kinetic_energy_j(model, states),
-        stored,
-        loss,
-        {"tilt_rad": states.tilt, "tilt_rate_rad_s": states.tilt_rate},
-        signals,
-        stage_sensors,
-        offset,
-    )
+        return housed_outputs(model)
+    from .gearbox_rigid3d import rigid3d_outputs
+
+    return rigid3d_outputs(model)
 
 
 def _flexible_build(plant, output_period_s):
