@@ -30,6 +30,7 @@ from gearbox_mbs.housing.config import check_seat_gears, housing_spec, parse_hou
 from gearbox_mbs.input_files import read_text
 from gearbox_mbs.topology import GEAR_NAMES, SHAFT_GEARS, SHAFT_NAMES
 from gearbox_mbs.wear_run_config import WearRunConfig, parse_wear_run
+from user_forces.face_load import LeadModification
 from user_forces.fillet_foundation import GEAR_BODY_TREATMENTS, SAINSOT_H_FI_RANGE, sainsot_h_fi
 from user_forces.friction import FitRangeWarning
 from user_forces.geometry import GeometryError, StageGeometry, helical_stage_geometry
@@ -44,6 +45,10 @@ DYNAMICS_SECTIONS = ("driver", "load", "shaft", "bearing", "wear", "solver")
 # [model] kind: the multibody variant the dynamics commands build (docs/model.md, "Model kinds").
 MODEL_KINDS = ("lumped", "rigid3d", "flexible")
 SHAFT_MODELS = ("reduced", "beam")  # [model] shaft_model of the flexible variant
+MESH_MISALIGNMENTS = ("none", "static")  # [model] mesh_misalignment
+# Bound of lead crowning, end relief and a given mismatch (um): far beyond the helix deviations
+# ISO 1328-1 allows even its coarse grades on gears of this size (tens of um); more is a unit slip.
+MAX_LEAD_MODIFICATION_UM = 500.0
 HOUSING_BAND_FACTOR = 1.5  # the housing's modes reach this multiple of the output band
 DEFAULT_SAMPLE_RATE_HZ = 10000.0  # [solver] sample_rate_hz
 # The rotor each end shaft couples to, and where on the shaft by default (README, "Flexible shafts").
@@ -256,6 +261,8 @@ class GearConfig:
     rim_thickness_ratio: float | None
     mass_kg: float | None
     inertia_kg_m2: float | None
+    # Lead micro-geometry (user_forces.face_load.LeadModification): zero leaves the mesh as it was.
+    lead: LeadModification = LeadModification()
 
 
 @dataclass(frozen=True)
@@ -276,6 +283,9 @@ class StageConfig:
     dedendum_coefficient: float
     root_radius_coefficient: float
     gear_body: str = "local"  # user_forces.fillet_foundation.GEAR_BODY_TREATMENTS
+    # f_beta (m): the user's relative misalignment in the plane of action across the face
+    # (user_forces.face_load.lead_separation_m), added to what [model] mesh_misalignment derives.
+    mesh_misalignment_m: float = 0.0
     geometry: StageGeometry = field(repr=False, compare=False, default=None)
 
 
@@ -355,6 +365,9 @@ class ModelConfig:
     # this multiple of the output band (half [solver] sample_rate_hz).
     shaft_model: str = "reduced"
     shaft_mode_cutoff: float = 3.0
+    # "static": the 3D kinds' static deflection sets each mesh's misalignment across the face
+    # (models.face_alignment); "none": only the stages' mesh_misalignment_um.
+    mesh_misalignment: str = "none"
 
 
 #: friction_model choices of [lubricant] (user_forces.mesh_tables.FrictionSpec).
@@ -609,7 +622,17 @@ def _gear(t: _Table):
         rim_thickness_ratio=t.optional("rim_thickness_ratio", low=0.0, low_open=True, high=20.0),
         mass_kg=t.optional("mass_kg", low=MASS_KG[0], high=MASS_KG[1]),
         inertia_kg_m2=t.optional("inertia_kg_m2", low=INERTIA_KG_M2[0], high=INERTIA_KG_M2[1]),
+        lead=LeadModification(
+            crowning_m=t.number("lead_crowning_um", 0.0, low=0.0, high=MAX_LEAD_MODIFICATION_UM) * 1e-6,
+            end_relief_m=t.number("end_relief_um", 0.0, low=0.0, high=MAX_LEAD_MODIFICATION_UM) * 1e-6,
+            end_relief_length_m=t.number("end_relief_length_mm", 0.0, low=0.0) * 1e-3,
+        ),
     )
+    if (g.lead.end_relief_m > 0.0) != (g.lead.end_relief_length_m > 0.0):
+        raise ConfigError(
+            f"{t.path}.end_relief_um = {g.lead.end_relief_m * 1e6:g} with end_relief_length_mm = "
+            f"{g.lead.end_relief_length_m * 1e3:g}: allowed both > 0 (a relief) or both 0 (none)"
+        )
     t.finish()
     return g
 
@@ -637,6 +660,10 @@ def _stage(t: _Table, index):
         mesh_damping_ratio=t.number("mesh_damping_ratio", 0.05, low=0.0, high=1.0),
         line_of_centers_angle_rad=math.radians(t.number("line_of_centers_angle_deg", 0.0, low=-360.0, high=360.0)),
         gear_body=t.choice("gear_body", "local", GEAR_BODY_TREATMENTS),
+        mesh_misalignment_m=t.number(
+            "mesh_misalignment_um", 0.0, low=-MAX_LEAD_MODIFICATION_UM, high=MAX_LEAD_MODIFICATION_UM
+        )
+        * 1e-6,
         # At most 0.3 m_n: about 4 times the ISO/TR 10064-2 minimum of small gears, and teeth
         # thinned by more than that lose a tenth of their thickness.
         normal_backlash_m=_um(
@@ -650,6 +677,12 @@ def _stage(t: _Table, index):
     )
     rack.finish()
     t.finish()
+    for name, gear in (("driver", st.driver), ("driven", st.driven)):
+        if gear.lead.end_relief_length_m > 0.5 * st.face_width_m:
+            raise ConfigError(
+                f"{t.path}.{name}.end_relief_length_mm = {gear.lead.end_relief_length_m * 1e3:g}: allowed "
+                f"values in [0, {st.face_width_m * 500:g}] (half the face width)"
+            )
     try:
         geom = helical_stage_geometry(
             teeth_1=st.driver.teeth,
@@ -844,7 +877,13 @@ def _model(root: _Table) -> ModelConfig:
         flexible_shafts=mo.names("flexible_shafts", ("intermediate",), count=(1, 3), options=SHAFT_NAMES),
         shaft_model=mo.choice("shaft_model", "reduced", SHAFT_MODELS),
         shaft_mode_cutoff=mo.number("shaft_mode_cutoff", 3.0, low=1.0, high=100.0),
+        mesh_misalignment=mo.choice("mesh_misalignment", "none", MESH_MISALIGNMENTS),
     )
+    if model.mesh_misalignment == "static" and model.kind == "lumped":
+        raise ConfigError(
+            "model.mesh_misalignment = 'static' with model.kind = 'lumped': the lumped gears do not tilt; allowed "
+            "model.kind = 'rigid3d' or 'flexible' (or [[stage]] mesh_misalignment_um for a given mismatch)"
+        )
     if len(set(model.flexible_shafts)) != len(model.flexible_shafts):
         raise ConfigError(f"model.flexible_shafts = {list(model.flexible_shafts)}: allowed each shaft once")
     mo.finish()

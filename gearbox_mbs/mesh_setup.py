@@ -20,6 +20,7 @@ from user_forces.backlash import (
     minimum_normal_backlash_m,
     transverse_backlash_m,
 )
+from user_forces.face_load import lead_separation_m
 from user_forces.hertz_contact import effective_modulus
 from user_forces.lubrication import Oil
 from user_forces.mesh_stiffness import SliceStiffnessTable, mesh_stiffness, slice_stiffness_table
@@ -33,7 +34,8 @@ PROFILE_POINTS = 241
 class StageMesh:
     """Everything about one stage's mesh: tables, the wear map (or None) and which gear wears;
     `back_table` the unworn back flanks' table and `backlash_m` (m) the transverse backlash
-    along the line of action (`stage_backlash_m`)."""
+    along the line of action (`stage_backlash_m`); `mismatch_m` the misalignment across the face
+    the tables carry (m)."""
 
     stage: StageConfig
     stiffness: SliceStiffnessTable
@@ -42,6 +44,7 @@ class StageMesh:
     worn_teeth: int | None
     back_table: MeshTable | None = None
     backlash_m: float | None = None
+    mismatch_m: float = 0.0  # f_beta (m) the tables' lead separation carries (user_forces.face_load)
 
 
 def stage_backlash_m(stage: StageConfig) -> float:
@@ -163,10 +166,13 @@ def stage_mesh(
     wear: WearConfig | None = None,
     severity=None,
     wear_map: WearMap | None = None,
+    system_mismatch_m: float = 0.0,
 ) -> StageMesh:
     """The mesh of stage `index` (0-based) at an operating point; wear applies to wear.stage only.
     `wear_map` (a WearMap of the worn gear, wear.worn_gear of this stage) replaces the map the
-    config's wear model would make (a wear map grown over operating hours: jobs.wear_run)."""
+    config's wear model would make (a wear map grown over operating hours: jobs.wear_run).
+    `system_mismatch_m` (m): the misalignment across the face the multibody model's static
+    deflection gives (models.face_alignment), added to the stage's mesh_misalignment_um."""
     stage = config.stages[index]
     mat = config.material
     stiffness = slice_stiffness_table(
@@ -191,18 +197,29 @@ def stage_mesh(
         "poisson_ratio": mat.poisson_ratio,
         "points_per_mesh_period": points,
     }
+    mismatch = stage.mesh_misalignment_m + system_mismatch_m
+    lead = lead_separation_m(stage.geometry.face_width_m, stage.slices, mismatch, stage.driver.lead, stage.driven.lead)
     try:
         with np.errstate(over="ignore", invalid="ignore"):  # an overflowing law is refused below, by name
-            table = build_mesh_table(stage.geometry, stiffness, wear=wear_map, worn_teeth=teeth, **common)
+            table = build_mesh_table(
+                stage.geometry, stiffness, wear=wear_map, worn_teeth=teeth, lead_gap_m=lead, **common
+            )
     except ValueError as e:
         raise ConfigError(f"wear.severity: {e}") from None
     _check_friction(table, index)
     warn_scuffing_risk(config, table, index)
     with np.errstate(over="ignore", invalid="ignore"):
+        # The back flanks see the mismatch mirrored (the end the drive flanks open, they close).
         back = build_mesh_table(
-            stage.geometry, stiffness, back_flank_phase_m=back_flank_phase_m(stage.geometry, backlash), **common
+            stage.geometry,
+            stiffness,
+            back_flank_phase_m=back_flank_phase_m(stage.geometry, backlash),
+            lead_gap_m=lead_separation_m(
+                stage.geometry.face_width_m, stage.slices, -mismatch, stage.driver.lead, stage.driven.lead
+            ),
+            **common,
         )
-    return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash)
+    return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash, mismatch)
 
 
 MAX_FRICTION_COEFFICIENT = 0.5  # the bound of lubricant.friction_coefficient

@@ -327,14 +327,18 @@ def line_of_action_vectors(working_pressure_angle_rad, line_of_centers_angle_rad
     return tuple(float(v) for v in n), tuple(float(v) for v in et)
 
 
-def gearbox_plant(config: GearboxConfig, severity=None, input_speed_rad_s=None, wear_maps=None) -> GearboxPlant:
+def gearbox_plant(
+    config: GearboxConfig, severity=None, input_speed_rad_s=None, wear_maps=None, mesh_mismatches_m=None
+) -> GearboxPlant:
     """Lumped parameters, mesh forces and the loaded initial state of the two-stage gearbox.
 
     `severity` overrides config.wear.severity (0..1). `input_speed_rad_s` (rad/s) sets the
     input speed of the operating point instead of the motor's balance with the load (a
     prescribed input torque, or a point of the Campbell diagram); the load torque follows from
     the load model at that speed. `wear_maps` {stage index (0-based): WearMap} replaces the
-    wear the config's model would give those stages (wear grown over hours: jobs.wear_run)."""
+    wear the config's model would give those stages (wear grown over hours: jobs.wear_run).
+    `mesh_mismatches_m` (m, one per stage, or None): the misalignment across the face the 3D
+    kinds' static deflection gives (models.face_alignment), added to each stage's own."""
     if not config.is_gearbox:
         raise ConfigError("[driver]: the config has no gearbox dynamics sections ([driver], [load], ...)")
     if severity is not None and not 0.0 <= severity <= 1.0:
@@ -415,7 +419,13 @@ def gearbox_plant(config: GearboxConfig, severity=None, input_speed_rad_s=None, 
         zip((s1, s2), TOPOLOGY.stage_gears, (t_in, t_mid), (w_in, w_mid), TOPOLOGY.driver_counterclockwise)
     ):
         sm = stage_mesh(
-            config, index, OperatingPoint(torque, speed), config.wear, severity, (wear_maps or {}).get(index)
+            config,
+            index,
+            OperatingPoint(torque, speed),
+            config.wear,
+            severity,
+            (wear_maps or {}).get(index),
+            system_mismatch_m=mesh_mismatches_m[index] if mesh_mismatches_m is not None else 0.0,
         )
         geo = stage.geometry
         j1, j2 = gears[drv].inertia_kg_m2, gears[drn].inertia_kg_m2

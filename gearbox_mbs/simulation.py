@@ -19,6 +19,7 @@ from gearbox_mbs.errors import ConfigError, ImpactStepWarning, SimulationFailed 
 from gearbox_mbs.exudyn_import import exu  # noqa: E402
 from gearbox_mbs.mesh_setup import contact_temperatures_c  # noqa: E402
 from gearbox_mbs.models.base import ModelOutputs  # noqa: E402
+from gearbox_mbs.models.face_alignment import aligned_plant  # noqa: E402
 from gearbox_mbs.models.kinds import variant  # noqa: E402
 from gearbox_mbs.models.modes import operating_modes
 from gearbox_mbs.plant import GearboxPlant, bearing_springs, gearbox_plant  # noqa: E402
@@ -366,12 +367,19 @@ def impact_step_check(contact: dict, time_step_s, omega_max_rad_s) -> dict:
 def operating_plant(config: GearboxConfig, severity, start_time_s, covers_s) -> GearboxPlant:
     """The plant of `config` at the start of its [operating] schedule, with its time-varying
     drive (`plant.drive`, gearbox_mbs/input_drive.py) starting at `start_time_s` (s) and
-    covering `covers_s` (s) after it; for mode "constant", `gearbox_plant(config, severity)`."""
+    covering `covers_s` (s) after it; for mode "constant", `gearbox_plant(config, severity)`; its
+    mesh tables carry the static misalignment with `[model] mesh_misalignment = "static"`
+    (models.face_alignment.aligned_plant)."""
     drive = input_drive.build_drive(config, start_time_s, covers_s)
     if drive is None:
-        return gearbox_plant(config, severity)
-    plant = gearbox_plant(
-        input_drive.drive_start_config(config), severity, input_drive.start_input_speed_rad_s(config, drive)
+        return aligned_plant(
+            gearbox_plant(config, severity), lambda f: gearbox_plant(config, severity, mesh_mismatches_m=f)
+        )
+    start_config = input_drive.drive_start_config(config)
+    speed = input_drive.start_input_speed_rad_s(config, drive)
+    plant = aligned_plant(
+        gearbox_plant(start_config, severity, speed),
+        lambda f: gearbox_plant(start_config, severity, speed, mesh_mismatches_m=f),
     )
     plant.drive = drive
     return plant

@@ -17,6 +17,7 @@ __all__ = [
     "LOW_LOAD_LIMIT_N_MM",
     "blank_factor",
     "equivalent_teeth",
+    "face_load_factor",
     "iso6336_stiffness",
     "low_load_factor",
     "specific_load_n_mm",
@@ -280,3 +281,17 @@ def iso6336_stiffness(
             c_gamma_alpha_low_load=c_gamma_alpha * f,
         )
     return out
+
+
+def face_load_factor(mismatch_m, mesh_stiffness_per_width_n_m2, face_width_m, force_n):
+    """ISO 6336-1:2006 method C's face-load factor K_Hbeta of a linear mismatch.
+
+    `mismatch_m` F_beta_y (m, its magnitude counts), `mesh_stiffness_per_width_n_m2` c_gamma
+    (N/m per m of face width), `face_width_m` b (m), `force_n` F_m (N, along the same direction
+    as the stiffness). A bed of uniform springs under a linear gap: 1 + F_beta_y c_gamma b /
+    (2 F_m) while the whole face carries load (that value <= 2), else sqrt(2 F_beta_y c_gamma b
+    / F_m), the load then reaching only over the length sqrt(2 F_m b / (c_gamma F_beta_y)).
+    """
+    x = abs(mismatch_m) * mesh_stiffness_per_width_n_m2 * face_width_m / force_n
+    k = 1.0 + 0.5 * x
+    return k if k <= 2.0 else math.sqrt(2.0 * x)

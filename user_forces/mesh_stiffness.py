@@ -151,7 +151,14 @@ class SliceContacts:
 
 
 def slice_contacts(
-    roll_position_m, geom: StageGeometry, n_slices, wear=None, worn_teeth=None, n_sub=8, back_flank_phase_m=None
+    roll_position_m,
+    geom: StageGeometry,
+    n_slices,
+    wear=None,
+    worn_teeth=None,
+    n_sub=8,
+    back_flank_phase_m=None,
+    lead_gap_m=None,
 ):
     """Slices in contact at roll positions s = r_b1 theta_1 (m), shape (n_positions,).
 
@@ -164,7 +171,9 @@ def slice_contacts(
     profile) / cos(b_b). With `back_flank_phase_m` = c (m, `user_forces.backlash.
     back_flank_phase_m`) the slices are those of the back flanks, unworn: a slice at drive-path
     position u touches at back-path position c - u of the mirrored line of action, and the
-    positions are on that path.
+    positions are on that path. `lead_gap_m` (n_slices,) (m, or None) adds each slice's
+    transverse separation across the face (user_forces.face_load.lead_separation_m: misalignment,
+    crowning, end relief) to its gap, the same on every tooth pair.
     """
     s = np.atleast_1d(np.asarray(roll_position_m, dtype=float))
     tan_bb = float(np.tan(geom.base_helix_angle_rad))
@@ -216,7 +225,10 @@ def slice_contacts(
         k3, s3 = tooth3[..., None], sl[..., None]
         depth = (1.0 - a) * finite_depth[k3, j, s3] + a * finite_depth[k3, j + 1, s3]
         gap = depth.mean(axis=-1)
-    gap = np.where(loaded, gap / np.cos(geom.base_helix_angle_rad), np.inf)
+    gap = gap / np.cos(geom.base_helix_angle_rad)
+    if lead_gap_m is not None:
+        gap = gap + np.asarray(lead_gap_m, dtype=float)
+    gap = np.where(loaded, gap, np.inf)
     return SliceContacts(0.5 * (lo + hi), weight, gap, tooth3.copy(), lo, hi)
 
 
@@ -246,14 +258,16 @@ def mesh_stiffness(
     wear=None,
     worn_teeth=None,
     transmission_error_m=None,
+    lead_gap_m=None,
 ):
     """Mesh stiffness K(s) (N/m) along the transverse line of action at roll positions s (m).
 
     Without `transmission_error_m` it is the sum over slices in contact with a closed gap
     (gap 0: unworn, the paper's Eq. 1). With it (scalar or (n_positions,), m), it is the secant
-    stiffness N/TE of the slices whose wear gap that TE closes: the loaded stiffness.
+    stiffness N/TE of the slices whose wear gap that TE closes: the loaded stiffness. `lead_gap_m` as in
+    slice_contacts.
     """
-    c = slice_contacts(roll_position_m, geom, n_slices, wear=wear, worn_teeth=worn_teeth)
+    c = slice_contacts(roll_position_m, geom, n_slices, wear=wear, worn_teeth=worn_teeth, lead_gap_m=lead_gap_m)
     k = table.slice_stiffness(c)
     if transmission_error_m is None:
         return np.where(c.gap_m <= 0.0, k, 0.0).sum(axis=(1, 2))

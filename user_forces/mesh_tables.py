@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from user_forces.face_load import face_load_profile
 from user_forces.friction import (
     clamp_to_xu_range,
     contact_kinematics,
@@ -162,9 +163,12 @@ def build_mesh_table(
     wear=None,
     worn_teeth=None,
     back_flank_phase_m=None,
+    lead_gap_m=None,
 ):
     """Mesh table of one stage (see MeshTable). `wear` is a WearMap of the worn gear with
-    `worn_teeth` teeth, or None; the table then spans one revolution of that gear.
+    `worn_teeth` teeth, or None; the table then spans one revolution of that gear. `lead_gap_m`
+    (n_slices,) (m, or None) the slices' separation across the face (user_forces.face_load),
+    added to their gaps.
     `back_flank_phase_m` (m) builds the table of the unworn back flanks instead, indexed by the
     same roll position s (`mesh_stiffness.slice_contacts`); its friction arms are those on the
     mirrored line of action, where the sliding reverses at the same pitch point."""
@@ -172,7 +176,15 @@ def build_mesh_table(
     n_pos = periods * points_per_mesh_period
     ds = geom.base_pitch_m / points_per_mesh_period
     s = np.arange(n_pos) * ds
-    c = slice_contacts(s, geom, n_slices, wear=wear, worn_teeth=worn_teeth, back_flank_phase_m=back_flank_phase_m)
+    c = slice_contacts(
+        s,
+        geom,
+        n_slices,
+        wear=wear,
+        worn_teeth=worn_teeth,
+        back_flank_phase_m=back_flank_phase_m,
+        lead_gap_m=lead_gap_m,
+    )
     k = stiffness.slice_stiffness(c)
     x1, x2 = geom.roll_distances_m(c.u_m)
     cos_bb = math.cos(geom.base_helix_angle_rad)
@@ -278,6 +290,7 @@ def build_mesh_table(
             "mean_friction_coefficient": float(mu[active].mean()) if active.any() else 0.0,
             "slices_per_position": float(active.sum(axis=(1, 2)).mean()),
             "iso14179_mean_coefficient": iso_mu,
+            "face_load": face_load_profile(slice_load_t, geom.face_width_m / n_slices),
         },
     )
 

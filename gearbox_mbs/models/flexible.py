@@ -599,6 +599,27 @@ def static_start_positions(plant: GearboxPlant, deflections: dict, frames) -> np
     return q
 
 
+def static_gear_nodes(plant: GearboxPlant) -> list:
+    """Per gear (gear order) (q6 (6,), GearFrame): the static node coordinates the build starts
+    from, a beam gear's from its node's static deflection (static_deflections), a rigid gear's
+    its lumped static state with rigid3d's static tilt (models.face_alignment reads each
+    mesh's static misalignment from them)."""
+    from gearbox_mbs.models.rigid3d import node_coordinates, static_tilts
+
+    frames = flexible_frames(plant)
+    deflections = static_deflections(plant)
+    q = static_start_positions(plant, deflections, frames)
+    tilts = static_tilts(plant, frames)
+    for name, u in deflections.items():
+        layout = shaft_layout(shaft_geometry(plant.config.shaft(name)))
+        for gname, node in zip(SHAFT_GEARS[name], layout.gear_index):
+            tilts[GEAR_NAMES.index(gname)] = (u[node, 4], u[node, 5])
+    return [
+        (np.array(node_coordinates(q, i, frames[i].spin_sign, tilts.get(i, (0.0, 0.0)))), frames[i])
+        for i in range(len(plant.gears))
+    ]
+
+
 def build_flexible_gearbox(
     plant: GearboxPlant, output_period_s=None, meshes=True, static_start=True, deflections=None, attach=None
 ) -> FlexibleGearbox:

@@ -602,8 +602,32 @@ def closure_coordinates(model: Rigid3dShaftsGearbox, q) -> list:
 
 
 def static_start(plant: GearboxPlant, housed=False):
-    """({node: initial coordinates}, housing reduced coordinates or None): the joint static
-    state of the bodies (and housing) under the static mesh loads of the lumped `plant`
+    """({node: initial coordinates}, housing reduced coordinates or None): static_coordinates
+    as the build's initial state."""
+    support, q, housing = static_coordinates(plant, housed)
+    start = {}
+    for node in _state_nodes(support):
+        start[node] = q[system_indices(support.mbs, [node])]
+    q_housing = q[housing] if housed else None
+    return start, q_housing
+
+
+def static_gear_nodes(plant: GearboxPlant, housed=False) -> list:
+    """Per gear (gear order) (q6 (6,), GearFrame): its body node's static coordinates
+    (static_coordinates) and the gear's frame on that body (models.face_alignment reads the
+    static misalignment of each mesh from them)."""
+    support, q, _ = static_coordinates(plant, housed)
+    out = [None] * len(plant.gears)
+    for r in support.bodies:
+        q6 = q[system_indices(support.mbs, [r.node])]
+        for g in r.spec.gears:
+            out[g] = (q6, support.gear_frames[g])
+    return out
+
+
+def static_coordinates(plant: GearboxPlant, housed=False):
+    """(support, q (n_ode2,), housing ODE2 indices or []): a build without meshes and the joint
+    static state of its bodies (and housing) under the static mesh loads of the lumped `plant`
     (plant.static_state, through the adapter: forces, thrusts and overturning moments), K u =
     F over the bodies' translations and tilts (and the housing's coordinates), K Exudyn's
     linearized stiffness of the build without meshes; then, in power-flow order, each mesh's
@@ -630,6 +654,7 @@ def static_start(plant: GearboxPlant, housed=False):
     f = np.zeros(len(q))
     f[index] += generalized
     free = [mbs.GetNodeODE2Index(r.node) + c for r in support.bodies for c in FREE_BODY_COORDINATES]
+    housing = []
     if housed:
         from gearbox_mbs.models.housing_exudyn import housing_coordinates
 
@@ -649,11 +674,7 @@ def static_start(plant: GearboxPlant, housed=False):
                 q[support.exudyn_index[dof(i, "t")]] += support.exudyn_sign[dof(i, "t")] * turn
         if shaft == topo.gear_shafts[-1]:  # the output shaft carries the load rotor
             q[support.exudyn_index[LOAD]] += turn
-    start = {}
-    for node in _state_nodes(support):
-        start[node] = q[system_indices(mbs, [node])]
-    q_housing = q[housing] if housed else None
-    return start, q_housing
+    return support, q, housing
 
 
 def build_rigid3d_shafts_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True, housed=False, static=True):
