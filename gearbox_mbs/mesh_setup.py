@@ -20,8 +20,9 @@ from user_forces.backlash import (
     minimum_normal_backlash_m,
     transverse_backlash_m,
 )
-from user_forces.face_load import lead_separation_m
+from user_forces.face_load import lead_separation_m, slice_axial_positions_m
 from user_forces.hertz_contact import effective_modulus
+from user_forces.iso6336 import face_load_factor as iso_face_load_factor
 from user_forces.lubrication import Oil
 from user_forces.mesh_stiffness import SliceStiffnessTable, mesh_stiffness, slice_stiffness_table
 from user_forces.mesh_tables import FrictionSpec, MeshTable, OperatingPoint, build_mesh_table
@@ -220,6 +221,39 @@ def stage_mesh(
             **common,
         )
     return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash, mismatch)
+
+
+def face_load_summary(sm: StageMesh) -> dict:
+    """The face-load distribution of a stage's drive-flank table at its operating point (JSON-
+    ready; user_forces.face_load.face_load_profile): K_Hbeta of the load per unit width averaged
+    over the table's roll positions (one mesh period, or a revolution of the worn gear), its
+    largest instantaneous value, the loaded share of the face, the load per slice (N/m) at the
+    slice centres (m, from mid-face along +z), the mismatch and lead modifications the table
+    carries, and ISO 6336-1's K_Hbeta of that mismatch alone with c_gamma the table's mean
+    stiffness of every slice that can touch per unit width (a linear mismatch on uniform springs,
+    no lead modification: the comparison, not the model)."""
+    stage, table = sm.stage, sm.table
+    g = stage.geometry
+    fl = table.info["face_load"]
+    return {
+        "face_load_factor": fl["face_load_factor"],
+        "basis": "cycle mean: load per unit width averaged over the table's roll positions at the static TE",
+        "peak_face_load_factor": fl["peak_face_load_factor"],
+        "loaded_face_fraction": fl["loaded_face_fraction"],
+        "mismatch_m": sm.mismatch_m,
+        "iso6336_face_load_factor": iso_face_load_factor(
+            sm.mismatch_m, table.info["contact_stiffness_n_m"] / g.face_width_m, g.face_width_m, table.nominal_force_n
+        ),
+        "lead_crowning_m": {"driver": stage.driver.lead.crowning_m, "driven": stage.driven.lead.crowning_m},
+        "end_relief_m": {"driver": stage.driver.lead.end_relief_m, "driven": stage.driven.lead.end_relief_m},
+        "end_relief_length_m": {
+            "driver": stage.driver.lead.end_relief_length_m,
+            "driven": stage.driven.lead.end_relief_length_m,
+        },
+        "slice_positions_m": slice_axial_positions_m(g.face_width_m, stage.slices).tolist(),
+        "load_per_width_n_m": np.asarray(fl["load_per_width_n_m"]).tolist(),
+        "units": "m; load per unit face width in N/m along the transverse line of action",
+    }
 
 
 MAX_FRICTION_COEFFICIENT = 0.5  # the bound of lubricant.friction_coefficient

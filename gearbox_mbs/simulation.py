@@ -17,7 +17,7 @@ from gearbox_mbs import analysis, input_drive  # noqa: E402
 from gearbox_mbs.config import GearboxConfig, check_record_length, require_dynamics  # noqa: E402
 from gearbox_mbs.errors import ConfigError, ImpactStepWarning, SimulationFailed  # noqa: E402
 from gearbox_mbs.exudyn_import import exu  # noqa: E402
-from gearbox_mbs.mesh_setup import contact_temperatures_c  # noqa: E402
+from gearbox_mbs.mesh_setup import contact_temperatures_c, face_load_summary  # noqa: E402
 from gearbox_mbs.models.base import ModelOutputs  # noqa: E402
 from gearbox_mbs.models.face_alignment import aligned_plant  # noqa: E402
 from gearbox_mbs.models.kinds import variant  # noqa: E402
@@ -849,6 +849,9 @@ def _result(plant, out: ModelOutputs, fs, window, wall, limit, modes):
         f"stage{stage}": contact_fractions(m.flank[w]) for stage, m in zip(plant.topology.stages, meshes)
     }
     summary["friction"] = friction_summary(plant)
+    summary["face_load"] = {
+        f"stage{stage}": face_load_summary(mesh.stage_mesh) for stage, mesh in zip(plant.topology.stages, plant.meshes)
+    }
     summary.update(
         wall_time_s=wall,
         stability_limit_s=limit,

@@ -291,6 +291,8 @@ def build_mesh_table(
             "slices_per_position": float(active.sum(axis=(1, 2)).mean()),
             "iso14179_mean_coefficient": iso_mu,
             "face_load": face_load_profile(slice_load_t, geom.face_width_m / n_slices),
+            # Every slice that can touch, whatever its gap: the stiffness of the aligned face.
+            "contact_stiffness_n_m": float(np.where(active, k, 0.0).sum(axis=(1, 2)).mean()),
         },
     )
 

@@ -19,6 +19,11 @@ Stiffness figures:
   the operating point known (gearbox configs), also ISO's low-load correction of c' at the
   operating specific load F_t / b (F_t at the reference cylinder, K_A = 1).
 
+Face-load figures (`face_load`, mesh_setup.face_load_summary) at the same operating point as
+the lubrication's (null without one): K_Hbeta of the cycle-averaged load per unit face width and
+the load per slice, from the stage's mesh_misalignment_um and lead modifications (a 3D kind's
+static misalignment belongs to a run: summary.json `face_load`).
+
 Lubrication figures (`friction`, `friction_worn`, `hertz`) at an operating point: the one
 given (`--torque-nm` on the stage's driver gear, `--speed-rpm` of that gear), else the config's
 dynamics operating point, else none (null, `operating_point_note` says why). They come from the
@@ -44,7 +49,13 @@ import numpy as np
 
 from gearbox_mbs.config import GearboxConfig, GearConfig, StageConfig
 from gearbox_mbs.errors import ConfigError
-from gearbox_mbs.mesh_setup import PROFILE_POINTS, contact_temperatures_c, stage_backlash_m, stage_mesh
+from gearbox_mbs.mesh_setup import (
+    PROFILE_POINTS,
+    contact_temperatures_c,
+    face_load_summary,
+    stage_backlash_m,
+    stage_mesh,
+)
 from user_forces.backlash import back_flank_phase_m, geometric_backlash_m, minimum_normal_backlash_m
 from user_forces.fillet_foundation import hub_torsional_stiffness
 from user_forces.iso6336 import iso6336_stiffness
@@ -130,6 +141,11 @@ def mesh_report(config: GearboxConfig, stage_number: int, loaded=None, operating
             stage, f"stage[{stage_number - 1}]", tangential_force_n=torque / g.gear1.pitch_radius_m
         )
     report.update(lubrication_report(config, stage_number, operating, loaded))
+    report["face_load"] = None
+    if operating is not None:
+        report["face_load"] = face_load_summary(stage_mesh(config, stage_number - 1, operating, None))
+    elif loaded is not None:
+        report["face_load"] = face_load_summary(loaded["_unworn_mesh"])
     return report
 
 
@@ -435,7 +451,8 @@ def loaded_stiffness(config: GearboxConfig, stage_number: int):
         torque = plant.operating["load_torque_nm"] * s2.driver.teeth / s2.driven.teeth
         speed = plant.speeds_rad_s[dof(2, "t")]
     op = OperatingPoint(float(torque), float(speed))
-    unworn = stage_mesh(config, index, op, None).table
+    unworn_mesh = stage_mesh(config, index, op, None)
+    unworn = unworn_mesh.table
     out = {
         "driver_torque_nm": op.driver_torque_nm,
         "driver_speed_rpm": op.driver_speed_rad_s * 30.0 / math.pi,
@@ -444,6 +461,7 @@ def loaded_stiffness(config: GearboxConfig, stage_number: int):
         "unworn_max_n_m": float(unworn.loaded_stiffness_n_m.max()),
         "wear": None,
         "_unworn_table": unworn,
+        "_unworn_mesh": unworn_mesh,
     }
     if _worn_stage(config, stage_number):
         w = config.wear
@@ -682,6 +700,13 @@ def format_text(report: dict) -> str:
         )
     else:
         rows.append(f"  lubrication                 n/a: {r.get('operating_point_note', '')}")
+    fl = r.get("face_load")
+    if fl:
+        rows.append(
+            f"  face-load factor K_Hbeta    {fl['face_load_factor']:10.3f}   (cycle mean; mismatch "
+            f"{fl['mismatch_m'] * 1e6:.2f} um, {100 * fl['loaded_face_fraction']:.0f} % of the face loaded; "
+            f"ISO 6336-1 {fl['iso6336_face_load_factor']:.3f})"
+        )
     lo = r.get("loaded")
     if lo:
         rows.append(
