@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,6 +46,8 @@ class StageMesh:
     back_table: MeshTable | None = None
     backlash_m: float | None = None
     mismatch_m: float = 0.0  # f_beta (m) the tables' lead separation carries (user_forces.face_load)
+    # Where a system mismatch came from (models.face_alignment.aligned_plant); empty: given only.
+    misalignment: dict = field(default_factory=dict)
 
 
 def stage_backlash_m(stage: StageConfig) -> float:
@@ -241,6 +243,7 @@ def face_load_summary(sm: StageMesh) -> dict:
         "peak_face_load_factor": fl["peak_face_load_factor"],
         "loaded_face_fraction": fl["loaded_face_fraction"],
         "mismatch_m": sm.mismatch_m,
+        "misalignment": sm.misalignment or {"source": "stage mesh_misalignment_um"},
         "iso6336_face_load_factor": iso_face_load_factor(
             sm.mismatch_m, table.info["contact_stiffness_n_m"] / g.face_width_m, g.face_width_m, table.nominal_force_n
         ),

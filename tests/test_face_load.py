@@ -12,7 +12,14 @@ import pytest
 from gearbox_mbs.config import ConfigError, load_preset_data, parse_config
 from gearbox_mbs.models.face_alignment import mesh_mismatch_m
 from gearbox_mbs.models.rigid3d_coordinates import GearFrame
-from user_forces.face_load import LeadModification, lead_separation_m
+from user_forces.face_load import (
+    LeadModification,
+    bed_loads_n,
+    cycle_mean_bed_n_m,
+    lead_separation_m,
+    self_aligned_mismatch_m,
+    slice_axial_positions_m,
+)
 from user_forces.iso6336 import face_load_factor
 from user_forces.mesh_kinematics import MeshKinematics
 from user_forces.mesh_stiffness import slice_stiffness_table
@@ -45,6 +52,7 @@ def stage1():
     aligned = build()
     force = TORQUE_NM / g.gear1.base_radius_m
     c_gamma = aligned.info["contact_stiffness_n_m"] / g.face_width_m
+    build.bed = cycle_mean_bed_n_m(g, table, SLICES)
     return g, build, aligned, force, c_gamma
 
 
@@ -111,6 +119,42 @@ def test_end_relief_drops_the_load_linearly(stage1):
     ripple = np.ptp(q[middle])
     assert ripple < 0.02 * q[middle].mean()
     assert abs(slope + c * relief / length) <= ripple / length
+
+
+@pytest.mark.parametrize("offset_over_face", [1.0 / 12.0, 1.0 / 3.0])
+def test_rigid_pinion_free_to_tilt_on_its_mesh_foundation(stage1, offset_over_face):
+    """The pinion as a rigid body free to tilt on the mesh's Winkler foundation (the cycle-mean
+    slice bed, c per unit width) under F at axial offset e: the face load is linear, F/b + 12 F e
+    z / b^3, while |e| <= b/6; beyond, triangular over 3 (b/2 - e) with the peak 2 F / (3 (b/2 -
+    e)) per unit width (the kern of a rectangular footing). Tolerance: 2e-3 with the whole face
+    loaded (the bed is uniform to 0.1 %: the loads follow it, and the tilt that balances the
+    moment once more), a slice width over the loaded length beyond (the contact edge falls
+    inside a slice)."""
+    g, build, _, force, _ = stage1
+    b, w, bed = g.face_width_m, g.face_width_m / SLICES, build.bed
+    e = offset_over_face * b
+    z = slice_axial_positions_m(b, SLICES)
+    f = self_aligned_mismatch_m(bed, np.zeros(SLICES), b, force, 0.0, 0.0, applied_moment_nm=force * e)
+    q = bed_loads_n(bed, f * z / b, force) / w
+    assert q.sum() * w == pytest.approx(force, rel=1e-12)
+    if e <= b / 6.0:
+        assert q == pytest.approx(force / b + 12.0 * force * e * z / b**3, rel=2e-3)
+    else:
+        length = 3.0 * (0.5 * b - e)
+        assert q.max() == pytest.approx(2.0 * force / length, rel=w / length)
+        assert np.count_nonzero(q) * w == pytest.approx(length, abs=w)
+
+
+def test_self_alignment_on_a_tilt_spring(stage1):
+    """A mismatch f0 found with the load at mid-face, on a tilt spring k_t (N m per m of
+    mismatch), the whole face loaded: the load's moment -c f b^2 / 12 tilts the gears back to
+    f = f0 k_t / (k_t + c b^2 / 12). Tolerance 1e-3 (bed uniform to 0.1 %)."""
+    g, build, _, force, _ = stage1
+    b, bed = g.face_width_m, build.bed
+    c = bed.sum() / b
+    k_t, f0 = 5e6, 3e-6
+    f = self_aligned_mismatch_m(bed, np.zeros(SLICES), b, force, f0, k_t)
+    assert f == pytest.approx(f0 * k_t / (k_t + c * b * b / 12.0), rel=1e-3)
 
 
 def test_no_lead_separation_leaves_the_tables_bit_identical(stage1):
@@ -180,23 +224,36 @@ def test_static_misalignment_needs_a_tilting_kind():
 
 @pytest.mark.slow
 def test_static_misalignment_of_the_preset():
-    """The preset's stage-1 mismatch from the static deflection: the reduced shaft's within 0.5 %
-    of the full beam's (the reduction keeps the static shapes exactly, the interface being the
-    gear and seat nodes; 0.5 % is the issue's bound on its modes), the rigid shafts' far smaller
-    (only the bearings give), and the plant rebuilt with it loads the face unevenly."""
+    """The preset's mismatches from the static deflection: the reduced shaft's within 1 % of the
+    full beam's (the issue's bound on the reduced shaft's forced response; measured 0.14 % on
+    stage 1, 0.7 % on stage 2), the rigid shafts' far smaller (only
+    the bearings give), the couple compliances reciprocal, and the plant rebuilt with the
+    self-aligned mismatch loads the face unevenly."""
     from gearbox_mbs.config import load_config
-    from gearbox_mbs.models.face_alignment import aligned_plant, static_mismatches_m
+    from gearbox_mbs.models.face_alignment import aligned_plant, static_misalignment
     from gearbox_mbs.plant import gearbox_plant
 
-    def mismatch(**overrides):
-        return static_mismatches_m(gearbox_plant(load_config(overrides=overrides)))[0]
+    def misalignment(**overrides):
+        return static_misalignment(gearbox_plant(load_config(overrides=overrides)))
 
-    reduced = mismatch(**{"model.kind": "flexible"})
-    beam = mismatch(**{"model.kind": "flexible", "model.shaft_model": "beam"})
-    rigid = mismatch(**{"model.kind": "rigid3d"})
-    assert reduced == pytest.approx(beam, rel=0.005)
-    assert abs(rigid) < 0.1 * abs(reduced)
+    reduced = misalignment(**{"model.kind": "flexible"})
+    beam = misalignment(**{"model.kind": "flexible", "model.shaft_model": "beam"})
+    rigid = misalignment(**{"model.kind": "rigid3d"})
+    for key in ("uniform_load_m", "mismatch_m"):
+        assert reduced[key] == pytest.approx(beam[key], rel=0.01)
+        assert np.all(np.abs(rigid[key]) < 0.1 * np.abs(reduced[key]))
+    # Maxwell-Betti: the couple M_j works on f_j / b_j, so C_ij / b_i = C_ji / b_j. Exact (1e-9,
+    # measured 1e-11) for the reduced shaft, whose node tilts are the housing frame's; the
+    # variants that read a node's tilt in its spinning frame at the static spin angle are
+    # reciprocal only to 2 % (measured: rigid3d 6e-4, the full beam 1.0 %).
+    widths = np.array([0.05, 0.04])  # the preset's face widths (m)
+    for found, tolerance in ((reduced, 1e-9), (beam, 0.02), (rigid, 0.02)):
+        c = found["compliance_m_per_nm"] / widths[:, None]
+        assert c[0, 1] == pytest.approx(c[1, 0], rel=tolerance)
+        assert np.all(np.diag(c) > 0)
     config = load_config(overrides={"model.kind": "flexible", "model.mesh_misalignment": "static"})
     plant = aligned_plant(gearbox_plant(config), lambda f: gearbox_plant(config, mesh_mismatches_m=f))
-    assert plant.meshes[0].stage_mesh.mismatch_m == pytest.approx(reduced, rel=1e-9)
-    assert plant.meshes[0].stage_mesh.table.info["face_load"]["face_load_factor"] > 2.0
+    sm = plant.meshes[0].stage_mesh
+    assert sm.mismatch_m == pytest.approx(reduced["mismatch_m"][0], rel=1e-9)
+    assert sm.misalignment["uniform_load_mismatch_m"] == pytest.approx(reduced["uniform_load_m"][0], rel=1e-12)
+    assert sm.table.info["face_load"]["face_load_factor"] > 1.5

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from user_forces.mesh_stiffness import slice_contacts
+
 
 @dataclass(frozen=True)
 class LeadModification:
@@ -90,3 +92,71 @@ def face_load_profile(slice_load_n, slice_width_m) -> dict:
         "loaded_face_fraction": float(np.mean(mean_profile > 1e-3 * mean)) if mean > 0 else 0.0,
         "peak_face_load_factor": float(instant.max()),
     }
+
+
+def cycle_mean_bed_n_m(geom, stiffness, n_slices, points_per_mesh_period=64) -> np.ndarray:
+    """(n_slices,) N/m: each slice's stiffness summed over the tooth pairs and averaged over one
+    mesh period of the unworn stage `geom` (StageGeometry) with its SliceStiffnessTable
+    `stiffness`: the Winkler bed the cycle-mean face load rests on (c_gamma w per slice)."""
+    s = np.arange(points_per_mesh_period) * geom.base_pitch_m / points_per_mesh_period
+    contacts = slice_contacts(s, geom, n_slices)
+    return np.where(contacts.weight > 0, stiffness.slice_stiffness(contacts), 0.0).sum(axis=1).mean(axis=0)
+
+
+def bed_loads_n(bed_n_m, gap_m, force_n) -> np.ndarray:
+    """(n,) loads (N) of springs `bed_n_m` (n,) N/m with gaps `gap_m` (n,) m that together carry
+    `force_n` F > 0 (N): B max(0, delta - g), delta the common approach (the slices' static TE)."""
+    bed, gap = np.asarray(bed_n_m, dtype=float), np.asarray(gap_m, dtype=float)
+    order = np.argsort(gap, kind="stable")
+    kc, kgc = np.cumsum(bed[order]), np.cumsum(bed[order] * gap[order])
+    delta = (force_n + kgc) / kc
+    closed = np.append(delta[:-1] <= gap[order][1:], True)
+    j = int(np.argmax(closed))
+    return bed * np.clip(delta[j] - gap, 0.0, None)
+
+
+def face_moment_nm(bed_n_m, gap_m, face_width_m, force_n, mismatch_m) -> float:
+    """Moment (N m) about mid-face, sum q_j z_j, of the bed's loads (bed_loads_n) with the gaps
+    plus the linear separation mismatch_m z / b of a mismatch f_beta (m)."""
+    z = slice_axial_positions_m(face_width_m, len(bed_n_m))
+    q = bed_loads_n(bed_n_m, np.asarray(gap_m, dtype=float) + mismatch_m * z / face_width_m, force_n)
+    return float(q @ z)
+
+
+def self_aligned_mismatch_m(
+    bed_n_m, gap_m, face_width_m, force_n, mismatch_m, tilt_stiffness_n, applied_moment_nm=0.0
+) -> float:
+    """The mismatch f (m) at which the face load's moment and the gears' elastic tilt agree.
+
+    A load that the mismatch f0 = `mismatch_m` (m, the deflection with the load at mid-face)
+    shifts to one end has a moment M(f) = face_moment_nm about mid-face, which tilts the gears
+    further by (M - M_a) / k_t, k_t = `tilt_stiffness_n` (N m of moment per m of mismatch; 0:
+    gears free to tilt) and M_a = `applied_moment_nm` (N m, the moment of the applied load
+    about mid-face, F e for a load at axial offset e): f = f0 + (M(f) - M_a) / k_t, i.e.
+    k_t (f - f0) = M(f) - M_a, increasing in f, solved by bisection to 1e-15 m. `gap_m` (n,) the
+    other separations (lead modifications), `bed_n_m` (n,) N/m (cycle_mean_bed_n_m).
+    """
+
+    if tilt_stiffness_n == 0.0 and abs(applied_moment_nm) >= 0.5 * force_n * face_width_m:
+        raise ValueError(
+            f"applied_moment_nm = {applied_moment_nm:g}: a face load free to tilt balances at most F b / 2 = "
+            f"{0.5 * force_n * face_width_m:g} N m"
+        )
+
+    def residual(f):
+        return (
+            tilt_stiffness_n * (f - mismatch_m)
+            - face_moment_nm(bed_n_m, gap_m, face_width_m, force_n, f)
+            + (applied_moment_nm)
+        )
+
+    step = max(abs(mismatch_m), 1e-6)
+    low, high = mismatch_m - step, mismatch_m + step
+    while residual(low) > 0.0:
+        low -= 2.0 * (high - low)
+    while residual(high) < 0.0:
+        high += 2.0 * (high - low)
+    while high - low > 1e-15:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if residual(mid) < 0.0 else (low, mid)
+    return 0.5 * (low + high)

@@ -19,6 +19,7 @@ bookkeeping of bearings, shafts and kinetic energy stays right, and the beam's o
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -599,25 +600,64 @@ def static_start_positions(plant: GearboxPlant, deflections: dict, frames) -> np
     return q
 
 
-def static_gear_nodes(plant: GearboxPlant) -> list:
-    """Per gear (gear order) (q6 (6,), GearFrame): the static node coordinates the build starts
-    from, a beam gear's from its node's static deflection (static_deflections), a rigid gear's
-    its lumped static state with rigid3d's static tilt (models.face_alignment reads each
-    mesh's static misalignment from them)."""
+def static_gear_states(plant: GearboxPlant) -> list:
+    """[static, with a unit couple on mesh 0, on mesh 1, ...] as models.rigid3d_shafts
+    .static_gear_states: per gear (q6 (6,), GearFrame). At the static state the build starts
+    from, a beam gear's node from its static deflection (static_deflections), a rigid gear's
+    its lumped static state with rigid3d's static tilt; a couple of 1 N m of a mesh's contact
+    force across its face adds the beams' response (K u = F as static_deflections) and the rigid
+    gears' tilt on their tilt springs (moment / k_tilt)."""
     from gearbox_mbs.models.rigid3d import node_coordinates, static_tilts
+    from gearbox_mbs.models.rigid3d_coordinates import node_forces
 
     frames = flexible_frames(plant)
-    deflections = static_deflections(plant)
+    support = build_flexible_gearbox(plant, None, meshes=False, static_start=False)
+    k, f = static_problem(plant, support)
+    free = beam_free_coordinates(support)
+    deflections = beam_node_displacements(support, static_solution(k, f, free))
     q = static_start_positions(plant, deflections, frames)
-    tilts = static_tilts(plant, frames)
-    for name, u in deflections.items():
-        layout = shaft_layout(shaft_geometry(plant.config.shaft(name)))
-        for gname, node in zip(SHAFT_GEARS[name], layout.gear_index):
-            tilts[GEAR_NAMES.index(gname)] = (u[node, 4], u[node, 5])
-    return [
-        (np.array(node_coordinates(q, i, frames[i].spin_sign, tilts.get(i, (0.0, 0.0)))), frames[i])
-        for i in range(len(plant.gears))
-    ]
+    base_tilts = static_tilts(plant, frames)
+    mbs = support.mbs
+    q_support = np.asarray(mbs.systemData.GetODE2Coordinates(), dtype=float)
+
+    def states(defl, extra_tilts):
+        tilts = {i: np.add(base_tilts.get(i, (0.0, 0.0)), extra_tilts.get(i, (0.0, 0.0))) for i in base_tilts}
+        q_now = q.copy()
+        for name, u in defl.items():
+            layout = shaft_layout(shaft_geometry(plant.config.shaft(name)))
+            for gname, node in zip(SHAFT_GEARS[name], layout.gear_index):
+                i = GEAR_NAMES.index(gname)
+                tilts[i] = (u[node, 4], u[node, 5])
+                for axis, c in PLANT_AXIS_COORDINATE.items():
+                    if axis != "t":
+                        q_now[dof(i, axis)] = u[node, c]
+        return [
+            (np.array(node_coordinates(q_now, i, frames[i].spin_sign, tuple(tilts.get(i, (0.0, 0.0))))), frames[i])
+            for i in range(len(plant.gears))
+        ]
+
+    out = [states(deflections, {})]
+    beam_gears = {GEAR_NAMES.index(g) for beam in support.beams for g in SHAFT_GEARS[beam.name]}
+    for mesh in plant.meshes:
+        b = mesh.stage_mesh.stage.geometry.face_width_m
+        f_c, extra = np.zeros(len(q_support)), {}
+        for end in (0.5, -0.5):
+            forces = mesh.kinematics.generalized_forces(math.copysign(1.0 / b, end), 0.0, 0.0, 0.0)
+            for slot, gear in enumerate((mesh.driver, mesh.driven)):
+                frame = support.gear_frames[gear]._replace(axial_offset_m=frames[gear].axial_offset_m + end * b)
+                if gear in beam_gears:
+                    base = mbs.GetNodeODE2Index(support.gear_nodes[gear])
+                    f_c[base : base + 6] += node_forces(
+                        q_support[base : base + 6], forces[4 * slot : 4 * slot + 4], frame
+                    )
+                else:
+                    kt = plant.gears[gear].tilt_stiffness_nm_rad
+                    q6 = node_coordinates(plant.initial_positions, gear, frame.spin_sign)
+                    moment = node_forces(q6, forces[4 * slot : 4 * slot + 4], frame)[4:]
+                    extra[gear] = np.add(extra.get(gear, (0.0, 0.0)), moment / kt if kt > 0 else (0.0, 0.0))
+        u_c = beam_node_displacements(support, static_solution(k, f_c, free))
+        out.append(states({name: deflections[name] + u_c[name] for name in deflections}, extra))
+    return out
 
 
 def build_flexible_gearbox(

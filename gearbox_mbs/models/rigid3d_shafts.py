@@ -29,6 +29,7 @@ loads, each mesh at its static TE.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -604,7 +605,7 @@ def closure_coordinates(model: Rigid3dShaftsGearbox, q) -> list:
 def static_start(plant: GearboxPlant, housed=False):
     """({node: initial coordinates}, housing reduced coordinates or None): static_coordinates
     as the build's initial state."""
-    support, q, housing = static_coordinates(plant, housed)
+    support, q, housing, _ = static_coordinates(plant, housed)
     start = {}
     for node in _state_nodes(support):
         start[node] = q[system_indices(support.mbs, [node])]
@@ -612,27 +613,53 @@ def static_start(plant: GearboxPlant, housed=False):
     return start, q_housing
 
 
-def static_gear_nodes(plant: GearboxPlant, housed=False) -> list:
-    """Per gear (gear order) (q6 (6,), GearFrame): its body node's static coordinates
-    (static_coordinates) and the gear's frame on that body (models.face_alignment reads the
-    static misalignment of each mesh from them)."""
-    support, q, _ = static_coordinates(plant, housed)
-    out = [None] * len(plant.gears)
-    for r in support.bodies:
-        q6 = q[system_indices(support.mbs, [r.node])]
-        for g in r.spec.gears:
-            out[g] = (q6, support.gear_frames[g])
+def static_gear_states(plant: GearboxPlant, housed=False) -> list:
+    """[static, with a unit couple on mesh 0, on mesh 1, ...]: each a list, per gear (gear
+    order), of (q6 (6,), GearFrame), its body node's coordinates and the gear's frame on that
+    body; the first at the static state (static_coordinates), the others at the static state
+    plus the response to a couple of 1 N m of that mesh's contact force across its face
+    (mesh_couple_loads). models.face_alignment reads each mesh's static misalignment and its
+    compliance to the face load's moment from them."""
+    support, q, _, couple_q = static_coordinates(plant, housed, couples=True)
+    out = []
+    for state in [q, *couple_q]:
+        gears = [None] * len(plant.gears)
+        for r in support.bodies:
+            q6 = state[system_indices(support.mbs, [r.node])]
+            for g in r.spec.gears:
+                gears[g] = (q6, support.gear_frames[g])
+        out.append(gears)
     return out
 
 
-def static_coordinates(plant: GearboxPlant, housed=False):
-    """(support, q (n_ode2,), housing ODE2 indices or []): a build without meshes and the joint
+def mesh_couple_loads(plant: GearboxPlant, support, q, m: int) -> np.ndarray:
+    """(n_ode2,) generalized forces (N, N m) on `support`'s coordinates at `q` of a couple of
+    1 N m of mesh `m`'s contact force across its face b: +1/b (the force conjugate to the TE,
+    pushing the flanks apart) at the face's +z end, -1/b at its -z end, through the adapter."""
+    mesh = plant.meshes[m]
+    b = mesh.stage_mesh.stage.geometry.face_width_m
+    nodes, body_slots, spin_slots, n = mesh_layout(support.bodies)
+    index = system_indices(support.mbs, nodes)
+    f = np.zeros(len(q))
+    for end in (0.5, -0.5):
+        loads = [0.0] * (8 * len(plant.meshes))
+        loads[8 * m : 8 * m + 8] = list(mesh.kinematics.generalized_forces(math.copysign(1.0 / b, end), 0.0, 0.0, 0.0))
+        frames = [fr._replace(axial_offset_m=fr.axial_offset_m + end * b) for fr in support.gear_frames]
+        f[index] += shaft_adapted_function(lambda qc, vc, loads=loads: loads, frames, body_slots, spin_slots, n)(
+            [float(q[i]) for i in index], [0.0] * n
+        )
+    return f
+
+
+def static_coordinates(plant: GearboxPlant, housed=False, couples=False):
+    """(support, q (n_ode2,), housing ODE2 indices or [], couple states): a build without meshes and the joint
     static state of its bodies (and housing) under the static mesh loads of the lumped `plant`
     (plant.static_state, through the adapter: forces, thrusts and overturning moments), K u =
     F over the bodies' translations and tilts (and the housing's coordinates), K Exudyn's
     linearized stiffness of the build without meshes; then, in power-flow order, each mesh's
     driven shaft (and the load rotor behind the output shaft) turned so that the mesh keeps its
-    static TE, so the run starts at the static mesh forces."""
+    static TE, so the run starts at the static mesh forces. With `couples`, the couple states
+    are per mesh q plus K^-1 times its unit couple (mesh_couple_loads), else []."""
     from gearbox_mbs.exudyn_import import ComputeLinearizedSystem
 
     support = _build(plant, None, meshes=False, housed=housed)
@@ -660,8 +687,10 @@ def static_coordinates(plant: GearboxPlant, housed=False):
 
         housing = list(housing_coordinates(mbs, support.housing.exudyn))
         free += housing
+    rhs = [f] + ([mesh_couple_loads(plant, support, q, m) for m in range(len(plant.meshes))] if couples else [])
+    u = np.linalg.solve(k[np.ix_(free, free)], np.array([r[free] for r in rhs]).T)
     q = q.copy()
-    q[free] += np.linalg.solve(k[np.ix_(free, free)], f[free])
+    q[free] += u[:, 0]
     topo = plant.topology
     for m, mesh in enumerate(plant.meshes):
         kin = mesh.kinematics
@@ -674,7 +703,12 @@ def static_coordinates(plant: GearboxPlant, housed=False):
                 q[support.exudyn_index[dof(i, "t")]] += support.exudyn_sign[dof(i, "t")] * turn
         if shaft == topo.gear_shafts[-1]:  # the output shaft carries the load rotor
             q[support.exudyn_index[LOAD]] += turn
-    return support, q, housing
+    couple_q = []
+    for j in range(1, len(rhs)):
+        qc = q.copy()
+        qc[free] += u[:, j]
+        couple_q.append(qc)
+    return support, q, housing, couple_q
 
 
 def build_rigid3d_shafts_gearbox(plant: GearboxPlant, output_period_s=None, meshes=True, housed=False, static=True):
