@@ -257,3 +257,28 @@ def test_static_misalignment_of_the_preset():
     assert sm.mismatch_m == pytest.approx(reduced["mismatch_m"][0], rel=1e-9)
     assert sm.misalignment["uniform_load_mismatch_m"] == pytest.approx(reduced["uniform_load_m"][0], rel=1e-12)
     assert sm.table.info["face_load"]["face_load_factor"] > 1.5
+
+
+@pytest.mark.slow  # the whole mesh report, about 2 s
+def test_mesh_report_gives_the_face_load():
+    """`gearbox-mbs mesh --json` at an operating point: face_load with K_Hbeta, the load per slice
+    and ISO's K_Hbeta of the same mismatch; with the whole face loaded they agree to the slice
+    centres' share of the mismatch, 1 - 1/n (5 % at the preset's 20 slices, so 3 % on K_Hbeta)."""
+    import json
+
+    from gearbox_mbs.jobs.mesh import mesh_report
+
+    data = load_preset_data("wind_turbine_rig")
+    stage = copy.deepcopy(data["stage"][0]) | {"mesh_misalignment_um": 5.0}
+    config = parse_config({"material": data["material"], "stage": [stage]})
+    report = json.loads(json.dumps(mesh_report(config, 1, operating=OperatingPoint(TORQUE_NM, 21.0))))
+    fl = report["face_load"]
+    assert fl["mismatch_m"] == pytest.approx(5e-6)
+    assert len(fl["load_per_width_n_m"]) == len(fl["slice_positions_m"]) == stage["slices"]
+    assert fl["loaded_face_fraction"] == 1.0
+    assert fl["face_load_factor"] == pytest.approx(fl["iso6336_face_load_factor"], rel=0.03)
+    assert fl["face_load_factor"] < fl["iso6336_face_load_factor"]
+    # The load per slice carries the stage's tangential load along the line of action.
+    width = config.stages[0].geometry.face_width_m / stage["slices"]
+    force = TORQUE_NM / config.stages[0].geometry.gear1.base_radius_m
+    assert sum(fl["load_per_width_n_m"]) * width == pytest.approx(force, rel=1e-9)
