@@ -199,3 +199,15 @@ def test_diverging_run_exits_1_and_keeps_the_partial_run(tmp_path, monkeypatch, 
     assert s["status"] == "failed"
     with np.load(out / "result.npz") as npz:
         assert len(npz["t"]) > 100 and npz["t"][-1] > 0.2
+
+
+def test_summary_gives_the_face_load(summary):
+    """summary.json `face_load` per stage (tests/test_face_load.py checks the figures): the preset
+    is aligned and unmodified, so K_Hbeta is 1 but for the helical lines' unevenness at the face
+    ends (measured 1.006 on stage 1: below 2 %), the whole face loaded, a load per slice."""
+    for stage in ("stage1", "stage2"):
+        fl = summary["face_load"][stage]
+        assert fl["mismatch_m"] == 0.0 and fl["misalignment"]["source"] == "stage mesh_misalignment_um"
+        assert 1.0 <= fl["face_load_factor"] < 1.02
+        assert fl["loaded_face_fraction"] == 1.0
+        assert len(fl["load_per_width_n_m"]) == len(fl["slice_positions_m"])
