@@ -365,8 +365,9 @@ class ModelConfig:
     # this multiple of the output band (half [solver] sample_rate_hz).
     shaft_model: str = "reduced"
     shaft_mode_cutoff: float = 3.0
-    # "static": the 3D kinds' static deflection sets each mesh's misalignment across the face
-    # (models.face_alignment); "none": only the stages' mesh_misalignment_um.
+    # "static": the static deflection sets each mesh's misalignment across the face (the 3D
+    # kinds' own; for lumped, every shaft as a beam: models.face_alignment); "none": only the
+    # stages' mesh_misalignment_um.
     mesh_misalignment: str = "none"
 
 
@@ -879,11 +880,7 @@ def _model(root: _Table) -> ModelConfig:
         shaft_mode_cutoff=mo.number("shaft_mode_cutoff", 3.0, low=1.0, high=100.0),
         mesh_misalignment=mo.choice("mesh_misalignment", "none", MESH_MISALIGNMENTS),
     )
-    if model.mesh_misalignment == "static" and model.kind == "lumped":
-        raise ConfigError(
-            "model.mesh_misalignment = 'static' with model.kind = 'lumped': the lumped gears do not tilt; allowed "
-            "model.kind = 'rigid3d' or 'flexible' (or [[stage]] mesh_misalignment_um for a given mismatch)"
-        )
+
     if len(set(model.flexible_shafts)) != len(model.flexible_shafts):
         raise ConfigError(f"model.flexible_shafts = {list(model.flexible_shafts)}: allowed each shaft once")
     mo.finish()
@@ -952,9 +949,11 @@ def _shafts(root: _Table, model: ModelConfig, material: Material) -> list:
         shafts.append(shaft)
     _require_each("shaft", "name", [s.name for s in shafts], SHAFT_NAMES)
     shafts = [_beam_keys(t, shaft) for t, shaft in zip(shaft_tables, shafts)]
-    if model.kind == "flexible":
+    # The lumped kind's static misalignment bends every shaft as a beam (models.face_alignment).
+    lumped_beams = model.kind == "lumped" and model.mesh_misalignment == "static"
+    if model.kind == "flexible" or lumped_beams:
         for t, shaft in zip(shaft_tables, shafts):
-            if shaft.name in model.flexible_shafts:
+            if lumped_beams or shaft.name in model.flexible_shafts:
                 _check_beam_shaft(t.path, shaft, material)
     return shafts
 

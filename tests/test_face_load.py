@@ -215,10 +215,14 @@ def test_bad_micro_geometry_is_refused_in_one_line(key, value, message):
     assert "\n" not in str(e.value)
 
 
-def test_static_misalignment_needs_a_tilting_kind():
+def test_lumped_static_misalignment_needs_beam_shafts():
+    """The lumped kind's static mismatch bends every shaft as a beam: a shaft without its beam
+    geometry is refused, naming the key."""
     data = copy.deepcopy(load_preset_data("wind_turbine_rig"))
     data.setdefault("model", {})["mesh_misalignment"] = "static"
-    with pytest.raises(ConfigError, match="model.mesh_misalignment = 'static' with model.kind = 'lumped'"):
+    parse_config(data)
+    del data["shaft"][0]["diameter_mm"], data["shaft"][0]["length_mm"]
+    with pytest.raises(ConfigError, match=r"shaft\[0\]\.diameter_mm and length_mm are missing"):
         parse_config(data)
 
 
@@ -251,6 +255,11 @@ def test_static_misalignment_of_the_preset():
         c = found["compliance_m_per_nm"] / widths[:, None]
         assert c[0, 1] == pytest.approx(c[1, 0], rel=tolerance)
         assert np.all(np.diag(c) > 0)
+    # The lumped kind's: the flexible kind's with every shaft a beam, on the same static loads (the
+    # two plants differ only in the beams' hub springs in torsion: measured 3e-6).
+    lumped = misalignment(**{"model.kind": "lumped"})
+    all_beams = misalignment(**{"model.kind": "flexible", "model.flexible_shafts": ["input", "intermediate", "output"]})
+    assert lumped["mismatch_m"] == pytest.approx(all_beams["mismatch_m"], rel=1e-4)
     config = load_config(overrides={"model.kind": "flexible", "model.mesh_misalignment": "static"})
     plant = aligned_plant(gearbox_plant(config), lambda f: gearbox_plant(config, mesh_mismatches_m=f))
     sm = plant.meshes[0].stage_mesh

@@ -1,5 +1,6 @@
-"""Each mesh's misalignment across the face from the 3D kinds' static deflection
-(`[model] mesh_misalignment = "static"`; docs/model.md, "Face-load distribution").
+"""Each mesh's misalignment across the face from the static deflection (`[model]
+mesh_misalignment = "static"`; docs/model.md, "Face-load distribution"): the 3D kinds' own, the
+lumped kind's from its shafts bent as beams on their bearings (the flexible kind's machinery).
 
 The static state of the rigid3d or flexible build without meshes under the static mesh loads
 (the state a run starts from) tilts and bends the shafts. A gear's flank at axial offset z from
@@ -19,11 +20,17 @@ static mismatch.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from gearbox_mbs.models.rigid3d_coordinates import mesh_point_coordinates
 from gearbox_mbs.plant import GearboxPlant
+from gearbox_mbs.topology import SHAFT_NAMES
 from user_forces.face_load import cycle_mean_bed_n_m, face_moment_nm, lead_separation_m, self_aligned_mismatch_m
+
+#: What bends, per kind, in the summaries' words.
+SOURCES = {"lumped": "every shaft a beam", "rigid3d": "rigid shafts on their bearings", "flexible": "flexible kind"}
 
 #: Fixed-point passes over the meshes (the intermediate shaft couples them) and their tolerance (m).
 ALIGNMENT_PASSES = 50
@@ -45,12 +52,20 @@ def mesh_mismatch_m(kinematics, driver_node, driven_node, face_width_m) -> float
 
 
 def static_gear_states(plant: GearboxPlant) -> list:
-    """The plant's 3D kind's static gear states (static, then one per mesh with a unit couple:
-    rigid3d_shafts.static_gear_states) on the ground or housing for rigid3d, on the ground
-    for flexible (its housed build's extra housing deflection is not included)."""
+    """The static gear states (static, then one per mesh with a unit couple:
+    rigid3d_shafts.static_gear_states) of the plant's kind: rigid3d's on the ground or housing,
+    flexible's on the ground (its housed build's extra housing deflection is not included); the
+    lumped kind, whose gears do not tilt, takes those of the flexible kind with every shaft a
+    beam (their [[shaft]] geometry, on their bearings: the shafts' bending under the same static
+    mesh loads)."""
     from gearbox_mbs.models.kinds import housed
 
     kind = plant.config.model.kind
+    if kind == "lumped":
+        from gearbox_mbs.models.flexible import static_gear_states as states
+
+        model = dataclasses.replace(plant.config.model, kind="flexible", flexible_shafts=tuple(SHAFT_NAMES))
+        return states(dataclasses.replace(plant, config=dataclasses.replace(plant.config, model=model)))
     if kind == "rigid3d":
         from gearbox_mbs.models.rigid3d_shafts import static_gear_states as states
 
@@ -59,7 +74,7 @@ def static_gear_states(plant: GearboxPlant) -> list:
         from gearbox_mbs.models.flexible import static_gear_states as states
 
         return states(plant)
-    raise ValueError(f"model.kind = {kind!r}: no tilting gears, no static misalignment")
+    raise ValueError(f"model.kind = {kind!r}: no static misalignment for it")
 
 
 def _mismatches(plant: GearboxPlant, gears) -> np.ndarray:
@@ -123,7 +138,7 @@ def aligned_plant(plant: GearboxPlant, rebuild) -> GearboxPlant:
     out = rebuild(tuple(float(x) for x in found["mismatch_m"] - given))
     for i, mesh in enumerate(out.meshes):
         mesh.stage_mesh.misalignment = {
-            "source": "static deflection, self-aligned",
+            "source": f"static deflection ({SOURCES[plant.config.model.kind]}), self-aligned",
             "uniform_load_mismatch_m": float(found["uniform_load_m"][i]),
             "compliance_m_per_nm": float(found["compliance_m_per_nm"][i, i]),
         }
