@@ -1,10 +1,10 @@
-"""The preset's face-load distribution from the 3D kinds' static deflection, with and without
-lead crowning on the intermediate shaft's pinion (stage 1's driven gear).
+"""The preset's face-load distribution from the static deflection, with and without lead
+crowning on the intermediate shaft's pinion (stage 1's driven gear).
 
     PYTHONPATH=. python bench/bench_face_load.py [--json]
 
-For rigid3d and flexible (reduced shaft, and the full beam) with `[model] mesh_misalignment =
-"static"`, and a crowning C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with
+For lumped (its shafts bent as reduced beams), rigid3d (shaft_model unused) and flexible
+(reduced shaft, and the full beam) with `[model] mesh_misalignment = "static"`, and a crowning C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with
 the load at mid-face f0, the self-aligned mismatch f the tables carry, K_Hbeta (cycle mean),
 ISO 6336-1's K_Hbeta of f alone, the loaded share of the face, and the loaded mesh stiffness
 (mean N/TE) against the aligned face's. Figures, not assertions (tests/test_face_load.py checks).
@@ -23,7 +23,7 @@ from gearbox_mbs.mesh_setup import face_load_summary  # noqa: E402
 from gearbox_mbs.models.face_alignment import aligned_plant  # noqa: E402
 from gearbox_mbs.plant import gearbox_plant  # noqa: E402
 
-CASES = (("rigid3d", "reduced"), ("flexible", "reduced"), ("flexible", "beam"))
+CASES = (("lumped", "reduced"), ("rigid3d", "reduced"), ("flexible", "reduced"), ("flexible", "beam"))
 CROWNINGS_UM = (0.0, 5.0, 10.0, 20.0)
 
 
