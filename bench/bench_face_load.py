@@ -4,8 +4,8 @@ crowning on the intermediate shaft's pinion (stage 1's driven gear).
     PYTHONPATH=. python bench/bench_face_load.py [--json]
 
 For lumped (its shafts bent as reduced beams), rigid3d (shaft_model unused) and flexible
-(reduced shaft, and the full beam) with `[model] mesh_misalignment = "static"`, and a crowning C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with
-the load at mid-face f0, the self-aligned mismatch f the tables carry, K_Hbeta (cycle mean),
+(reduced shaft, and the full beam) with `[model] mesh_misalignment = "static"`, and a crowning
+C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with the load at mid-face f0, the self-aligned mismatch f the tables carry, K_Hbeta (cycle mean),
 ISO 6336-1's K_Hbeta of f alone, the loaded share of the face, and the loaded mesh stiffness
 (mean N/TE) against the aligned face's. Figures, not assertions (tests/test_face_load.py checks).
 """
