@@ -5,9 +5,10 @@ crowning on the intermediate shaft's pinion (stage 1's driven gear).
 
 For lumped (its shafts bent as reduced beams), rigid3d (shaft_model unused) and flexible
 (reduced shaft, and the full beam) with `[model] mesh_misalignment = "static"`, and a crowning
-C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with the load at mid-face f0, the self-aligned mismatch f the tables carry, K_Hbeta (cycle mean),
-ISO 6336-1's K_Hbeta of f alone, the loaded share of the face, and the loaded mesh stiffness
-(mean N/TE) against the aligned face's. Figures, not assertions (tests/test_face_load.py checks).
+C_beta of 0, 5, 10, 20 um on the pinion: per stage the mismatch with the load at mid-face f0,
+the self-aligned mismatch f the tables carry, K_Hbeta (cycle mean), ISO 6336-1's K_Hbeta of f
+alone, the loaded share of the face, and the secant mesh stiffness (mean N/TE) against the
+aligned face's. Figures, not assertions (tests/test_face_load.py checks).
 """
 
 from __future__ import annotations
