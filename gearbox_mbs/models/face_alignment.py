@@ -122,6 +122,10 @@ def static_misalignment(plant: GearboxPlant) -> dict:
             f[i] = self_aligned_mismatch_m(beds[i], gaps[i], b, forces[i], base[i] + others, 1.0 / compliance[i, i])
         if np.max(np.abs(f - previous)) < ALIGNMENT_TOLERANCE_M:
             break
+    else:
+        # Contracting while the meshes' cross compliance times their bed's c b^2 / 12 stays below
+        # 1 (0.15 on the preset); beyond, the self-aligned state is not this iteration's to find.
+        raise ValueError(f"model.mesh_misalignment = 'static': the meshes' mismatches did not settle ({f} m)")
     return {"uniform_load_m": f0, "compliance_m_per_nm": compliance, "mismatch_m": f}
 
 
