@@ -24,6 +24,7 @@ import dataclasses
 
 import numpy as np
 
+from gearbox_mbs.errors import ConfigError
 from gearbox_mbs.models.rigid3d_coordinates import mesh_point_coordinates
 from gearbox_mbs.plant import GearboxPlant
 from gearbox_mbs.topology import SHAFT_NAMES
@@ -125,7 +126,10 @@ def static_misalignment(plant: GearboxPlant) -> dict:
     else:
         # Contracting while the meshes' cross compliance times their bed's c b^2 / 12 stays below
         # 1 (0.15 on the preset); beyond, the self-aligned state is not this iteration's to find.
-        raise ValueError(f"model.mesh_misalignment = 'static': the meshes' mismatches did not settle ({f} m)")
+        raise ConfigError(
+            "model.mesh_misalignment = 'static': the meshes' self-aligned mismatches do not settle on this gearbox "
+            "(its shafts couple them too strongly); allowed 'none' here, with [[stage]] mesh_misalignment_um"
+        )
     return {"uniform_load_m": f0, "compliance_m_per_nm": compliance, "mismatch_m": f}
 
 
