@@ -116,7 +116,7 @@ def test_abaqus_file_reads_as_the_block_it_describes():
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4\n1, 1, 1, 1, 1\n", "element type C3D4: allowed C3D8"),
+        ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D6\n1, 1, 1, 1, 1, 1, 1\n", "element type C3D6: allowed C3D4, C3D10"),
         ("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D8\n1, 1, 2, 3, 4, 5, 6, 7, 8\n", "which no \\*NODE defines"),
         ("*NODE\n1, 0, 0\n", "a node needs id, x, y, z"),
         ("*NODE\n1, 0, a, 0\n", "not a list of numbers"),

@@ -1,9 +1,11 @@
 """Geometry of the housing: a parametric box meshed into 8-node hexahedra, or a mesh read from
-an Abaqus input file (docs/model.md, "Housing").
+an Abaqus input file, and the quality checks of any mesh (docs/model.md, "Housing"; "Housing
+meshes of tetrahedra and quadratic elements").
 
 The housing frame is the gearbox's: x along the shafts, y horizontal, z vertical (up), origin
-at the lower corner of the box, metres. Elements use Abaqus's C3D8 node order: nodes 1-4 the
-face at natural coordinate zeta = -1 counter-clockwise seen from +zeta, nodes 5-8 above them.
+at the lower corner of the box, metres. Elements use Abaqus's node orders (housing.elements):
+a C3D8's nodes 1-4 the face at natural coordinate zeta = -1 counter-clockwise seen from +zeta,
+nodes 5-8 above them.
 """
 
 from __future__ import annotations
@@ -14,21 +16,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gearbox_mbs.housing.elements import ELEMENTS, HEX8_CORNERS
 from gearbox_mbs.input_files import read_text
-
-# The corners of the reference hexahedron in C3D8 order (xi, eta, zeta).
-HEX8_CORNERS = np.array(
-    [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
-    dtype=float,
-)
 
 
 @dataclass(frozen=True)
 class HousingMesh:
-    """Nodes (n, 3) in m and hexahedra (e, 8) as 0-based node indices in C3D8 order."""
+    """Nodes (n, 3) in m and elements (e, m) as 0-based node indices in Abaqus order, all of one
+    `cell_type` (meshio's name: "tetra", "tetra10", "hexahedron" (C3D8, our C3D8I), "hexahedron20")."""
 
     nodes: np.ndarray
     elements: np.ndarray
+    cell_type: str = "hexahedron"
 
     @property
     def dofs(self) -> int:
@@ -106,30 +105,46 @@ def block_mesh(size_m, divisions):
 # MAX_NODES nodes, about as many elements) takes a few MB of text.
 MAX_INP_BYTES = 50 * 10**6
 MAX_ID = 2**31 - 1  # node and element labels: positive 32-bit integers, as Abaqus and meshio write them
-# An element whose smallest corner Jacobian is below this fraction of its mean (volume / 8) is
-# degenerate (a collapsed edge or face): its stiffness matrix would be singular or nearly so.
+# An element whose smallest Jacobian (at its corners and integration points) is below this
+# fraction of its mean (volume / reference volume), or of a regular element's of its longest
+# edge, is degenerate (a collapsed edge or face, a sliver): its stiffness matrix would be
+# singular or nearly so.
 MIN_JACOBIAN_RATIO = 1e-6
+# The Abaqus solid types read, by the geometry they have: the suffixes (H hybrid, I incompatible
+# modes, M modified, R reduced integration) name Abaqus formulations; the housing uses its own
+# (housing.fe) for each geometry.
+ABAQUS_TYPES = {
+    **dict.fromkeys(("C3D4", "C3D4H"), "tetra"),
+    **dict.fromkeys(("C3D10", "C3D10H", "C3D10I", "C3D10M", "C3D10MH"), "tetra10"),
+    **dict.fromkeys(("C3D8", "C3D8H", "C3D8I", "C3D8IH", "C3D8R", "C3D8RH"), "hexahedron"),
+    **dict.fromkeys(("C3D20", "C3D20H", "C3D20R", "C3D20RH"), "hexahedron20"),
+}
+ALLOWED_ABAQUS = "C3D4, C3D10, C3D8, C3D20 (and their H, I, M, R variants)"
 
 
 def read_abaqus_inp(path, unit_m=1e-3, key="housing.mesh_file"):
-    """A hexahedral mesh from an Abaqus input file: `*NODE` lines `id, x, y, z` and
-    `*ELEMENT, TYPE=C3D8` lines `id, n1, ..., n8` (continuation lines allowed); other keywords
-    are skipped. Coordinates are multiplied by `unit_m` (m per file unit; 1e-3 for mm).
+    """A mesh from an Abaqus input file: `*NODE` lines `id, x, y, z` and `*ELEMENT, TYPE=...`
+    lines `id, n1, ..., nm` (continuation lines allowed) of one solid type of ABAQUS_TYPES;
+    other keywords are skipped. Coordinates are multiplied by `unit_m` (m per file unit; 1e-3
+    for mm).
 
     The file is read bounded (gearbox_mbs.input_files: a regular file of at most MAX_INP_BYTES;
     ConfigError naming `key` otherwise); a byte-order mark, CRLF line ends and blank lines are
     accepted. ValueError names the file and line of anything it cannot read, and the mesh is
     checked whole (`check_mesh`) before it is returned."""
-    text = read_text(path, f"{key} = {str(path)!r}", MAX_INP_BYTES, "an Abaqus .inp file of C3D8 elements")
+    text = read_text(path, f"{key} = {str(path)!r}", MAX_INP_BYTES, f"an Abaqus .inp file of {ALLOWED_ABAQUS} elements")
     nodes, elements, section, pending = {}, [], None, []
     element_ids = set()
+    cell_type, type_name, width = None, None, 9
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("**"):
             continue
         if line.startswith("*"):
             if pending:
-                raise ValueError(f"{path}:{number}: element {pending[0]} has {len(pending) - 1} nodes, C3D8 needs 8")
+                raise ValueError(
+                    f"{path}:{number}: element {pending[0]} has {len(pending) - 1} nodes, {type_name} needs {width - 1}"
+                )
             keyword = line.split(",")[0].strip().upper()
             options = {
                 k.strip().upper(): v.strip().upper()
@@ -138,8 +153,16 @@ def read_abaqus_inp(path, unit_m=1e-3, key="housing.mesh_file"):
             if keyword == "*NODE":
                 section = "node"
             elif keyword == "*ELEMENT":
-                if options.get("TYPE") != "C3D8":
-                    raise ValueError(f"{path}:{number}: element type {options.get('TYPE')}: allowed C3D8")
+                given = options.get("TYPE")
+                if given not in ABAQUS_TYPES:
+                    raise ValueError(f"{path}:{number}: element type {given}: allowed {ALLOWED_ABAQUS}")
+                if cell_type is not None and ABAQUS_TYPES[given] != cell_type:
+                    raise ValueError(
+                        f"{path}:{number}: element type {given} after {type_name}: allowed one element geometry per "
+                        "mesh (mixed meshes are not read)"
+                    )
+                cell_type, type_name = ABAQUS_TYPES[given], given
+                width = ELEMENTS[cell_type].nodes + 1
                 section = "element"
             else:
                 section = None
@@ -161,25 +184,25 @@ def read_abaqus_inp(path, unit_m=1e-3, key="housing.mesh_file"):
             nodes[node_id] = values[1:4]
         else:
             pending.extend(_label(v, path, number, "element id or node") for v in values)
-            while len(pending) >= 9:
+            while len(pending) >= width:
                 if pending[0] in element_ids:
                     raise ValueError(
                         f"{path}:{number}: element {pending[0]} defined twice; allowed each element id once"
                     )
                 element_ids.add(pending[0])
-                elements.append(pending[:9])
-                pending = pending[9:]
+                elements.append(pending[:width])
+                pending = pending[width:]
     if pending:
-        raise ValueError(f"{path}: the last element has {len(pending) - 1} nodes, C3D8 needs 8")
+        raise ValueError(f"{path}: the last element has {len(pending) - 1} nodes, {type_name} needs {width - 1}")
     if not nodes or not elements:
-        raise ValueError(f"{path}: no *NODE or no *ELEMENT, TYPE=C3D8 data")
+        raise ValueError(f"{path}: no *NODE or no *ELEMENT, TYPE=C3D8 (or other solid) data")
     ids = np.array(sorted(nodes))
     position = {node_id: i for i, node_id in enumerate(ids)}
     try:
         connectivity = np.array([[position[n] for n in e[1:]] for e in elements])
     except KeyError as missing:
         raise ValueError(f"{path}: an element uses node {missing.args[0]}, which no *NODE defines") from None
-    mesh = HousingMesh(np.array([nodes[i] for i in ids]) * unit_m, connectivity)
+    mesh = HousingMesh(np.array([nodes[i] for i in ids]) * unit_m, connectivity, cell_type)
     check_mesh(mesh, path, node_ids=ids, element_ids=[e[0] for e in elements])
     return mesh
 
@@ -192,30 +215,36 @@ def _label(value, path, number, what):
     return int(value)
 
 
-# Derivatives of the C3D8 shape functions N_a = (1 + xi xi_a)(1 + eta eta_a)(1 + zeta zeta_a) / 8
-# at the 8 corners and the centre: (9 points, 8 nodes, 3 natural directions).
-_POINTS = np.vstack([HEX8_CORNERS, np.zeros((1, 3))])
-_DN = np.stack(
-    [
-        HEX8_CORNERS[None, :, k]
-        * np.prod(
-            [1.0 + _POINTS[:, None, j] * HEX8_CORNERS[None, :, j] for j in range(3) if j != k],
-            axis=0,
-        )
-        / 8.0
-        for k in range(3)
-    ],
-    axis=-1,
-)
+def jacobians(mesh: HousingMesh) -> np.ndarray:
+    """Determinants of the Jacobian dx/dxi (m^3 per unit natural volume) of every element at its
+    check points (housing.elements: the corners, the integration points and the centre; a C3D8's
+    8 corners and centre), (e, p): all positive for a valid element in its node order."""
+    element = ELEMENTS[mesh.cell_type]
+    _, dn = element.shape_functions(element.check_points)
+    return np.linalg.det(np.einsum("pak,eai->epik", dn, mesh.nodes[mesh.elements]))
 
 
-def corner_jacobians(mesh: HousingMesh) -> np.ndarray:
-    """Determinants of the Jacobian dx/dxi (m^3 per unit natural volume) of every element at
-    its 8 corners and its centre, (e, 9): all positive for a valid C3D8 element in its node order;
-    the centre's times 8 is about the element's volume."""
-    x = mesh.nodes[mesh.elements]  # (e, 8, 3)
-    jac = np.einsum("pak,eai->epik", _DN, x)  # (e, 9, 3 physical, 3 natural)
-    return np.linalg.det(jac)
+def mean_jacobians(mesh: HousingMesh) -> np.ndarray:
+    """The mean Jacobian (e,) of every element, its volume (m^3) over the reference element's."""
+    element = ELEMENTS[mesh.cell_type]
+    points, weights = element.mass_rule
+    _, dn = element.shape_functions(points)
+    det = np.linalg.det(np.einsum("pak,eai->epik", dn, mesh.nodes[mesh.elements]))
+    return det @ weights / weights.sum()
+
+
+def longest_edges_m(mesh: HousingMesh) -> np.ndarray:
+    """The longest corner-to-corner edge (m) of every element, (e,)."""
+    corners = mesh.nodes[mesh.elements]
+    edges = ELEMENTS[mesh.cell_type].edges
+    return np.max([np.linalg.norm(corners[:, a] - corners[:, b], axis=1) for a, b in edges], axis=0)
+
+
+# How a valid element's nodes run, for the refusal of an inverted one.
+_NODE_ORDER = {
+    "tetra": "nodes 1-2-3 counter-clockwise seen from node 4",
+    "hexahedron": "nodes 5-8 above 1-4",
+}
 
 
 def check_mesh(mesh: HousingMesh, path="mesh", node_ids=None, element_ids=None) -> None:
@@ -223,38 +252,45 @@ def check_mesh(mesh: HousingMesh, path="mesh", node_ids=None, element_ids=None) 
     the file's labels of its nodes and elements, for the message; default 1-based indices): a
     coordinate that is not finite, an element using a node twice, a node no element uses (its
     stiffness would be zero, the reduction singular), an element inverted (nodes in the mirror
-    order: negative Jacobian everywhere) or degenerate (collapsed or folded: a corner Jacobian at
-    or below MIN_JACOBIAN_RATIO of the element's mean)."""
+    order: negative Jacobian everywhere) or degenerate (collapsed, folded or a sliver: a Jacobian
+    at a check point at or below MIN_JACOBIAN_RATIO of the element's mean or of a regular
+    element's of its longest edge)."""
+    element = ELEMENTS[mesh.cell_type]
+    name = element.abaqus
     node_ids = np.arange(1, len(mesh.nodes) + 1) if node_ids is None else np.asarray(node_ids)
     element_ids = np.arange(1, len(mesh.elements) + 1) if element_ids is None else np.asarray(element_ids)
     bad = np.nonzero(~np.all(np.isfinite(mesh.nodes), axis=1))[0]
     if bad.size:
         raise ValueError(f"{path}: node {node_ids[bad[0]]} has a coordinate that is not finite; allowed finite numbers")
-    repeated = np.nonzero([len(set(e)) < 8 for e in mesh.elements.tolist()])[0]
+    ordered = np.sort(mesh.elements, axis=1)
+    repeated = np.nonzero(np.any(ordered[:, 1:] == ordered[:, :-1], axis=1))[0]
     if repeated.size:
         raise ValueError(
-            f"{path}: element {element_ids[repeated[0]]} uses a node twice (a collapsed C3D8); allowed 8 distinct nodes"
+            f"{path}: element {element_ids[repeated[0]]} uses a node twice (a collapsed {name}); allowed "
+            f"{element.nodes} distinct nodes"
         )
     unused = np.setdiff1d(np.arange(len(mesh.nodes)), mesh.elements.ravel())
     if unused.size:
         raise ValueError(
             f"{path}: node {node_ids[unused[0]]} belongs to no element ({unused.size} such nodes); "
-            "allowed only nodes of the C3D8 elements"
+            f"allowed only nodes of the {name} elements"
         )
-    det = corner_jacobians(mesh)
-    mean = det[:, 8]
+    det = jacobians(mesh)
     inverted = np.nonzero(np.all(det < 0, axis=1))[0]
     if inverted.size:
+        order = _NODE_ORDER["tetra" if element.corners == 4 else "hexahedron"]
         raise ValueError(
             f"{path}: element {element_ids[inverted[0]]} is inverted (negative volume: its nodes in the mirror "
-            f"order, {inverted.size} such elements); allowed C3D8 node order, nodes 5-8 above 1-4"
+            f"order, {inverted.size} such elements); allowed {name} node order, {order}"
         )
-    scale = np.abs(mean)
+    scale = np.maximum(np.abs(mean_jacobians(mesh)), element.regular_jacobian * longest_edges_m(mesh) ** 3)
     degenerate = np.nonzero(np.min(det, axis=1) <= MIN_JACOBIAN_RATIO * np.maximum(scale, 1e-300))[0]
     if degenerate.size:
+        shape = "convex hexes" if element.corners == 8 else "tetrahedra of non-zero volume"
         raise ValueError(
-            f"{path}: element {element_ids[degenerate[0]]} is degenerate (flat, folded or twisted: a corner Jacobian "
-            f"at or below {MIN_JACOBIAN_RATIO:g} of its mean, {degenerate.size} such elements); allowed convex hexes"
+            f"{path}: element {element_ids[degenerate[0]]} is degenerate (flat, folded, twisted or a sliver: a "
+            f"Jacobian at or below {MIN_JACOBIAN_RATIO:g} of its mean or of a regular element's of its longest edge, "
+            f"{degenerate.size} such elements); allowed {shape}"
         )
 
 
