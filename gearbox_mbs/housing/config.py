@@ -15,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearbox_mbs.errors import ConfigError
-from gearbox_mbs.housing.mesh import grid_lines, nearest_node, nodes_within, read_abaqus_inp
+from gearbox_mbs.housing.mesh import grid_lines, nearest_node, nodes_within
+from gearbox_mbs.housing.mesh_convert import BOX_ELEMENTS
+from gearbox_mbs.housing.mesh_file import ALLOWED_FILES, read_mesh_file
 from gearbox_mbs.housing.model import (
     AXES,
     Accelerometer,
@@ -35,6 +37,11 @@ IRON_YOUNGS_MODULUS_GPA, IRON_POISSON_RATIO, IRON_DENSITY_KG_M3 = 169.0, 0.275, 
 # Larger meshes take minutes to reduce and gigabytes to factorise: use a coarser element or an
 # imported mesh made for the purpose.
 MAX_NODES = 60000
+# Nodes of the box per corner node of its hexahedral grid, by element: a 20-node hexahedron adds
+# a node on each of the grid's 3 edges per corner, a 10-node tetrahedron on each of Kuhn's 7
+# (3 along the axes, 3 face diagonals, 1 body diagonal); fewer at the box's surfaces, so an
+# upper estimate.
+_NODES_PER_CORNER = {"C3D8I": 1, "C3D4": 1, "C3D20": 4, "C3D10": 8}
 LENGTH_MM = (20.0, 20000.0)
 
 
@@ -47,6 +54,7 @@ class HousingConfig:
     outer_m: tuple
     wall_m: float
     element_size_m: float
+    element: str
     mesh_file: str | None
     mesh_unit_m: float
     material: tuple
@@ -145,17 +153,15 @@ def _node_estimate(outer_m, wall_m, element_size_m):
 
 
 def _check_mesh_file(path, unit_m):
-    """ConfigError unless the Abaqus file `path` reads as a valid mesh (housing.mesh.check_mesh)
+    """ConfigError unless the file `path` reads as a valid mesh (housing.mesh_file, check_mesh)
     of at most MAX_NODES nodes whose size, in `unit_m` m per file unit, is that of a housing
     (LENGTH_MM): a mesh written in m but read as mm is 1000 times too small."""
     try:
-        mesh = read_abaqus_inp(path, unit_m)
+        mesh = read_mesh_file(path, unit_m)
     except ConfigError:
         raise  # the bounded reader's refusal names the key and file already
     except (OSError, ValueError) as error:
-        raise ConfigError(
-            f"housing.mesh_file = {path!r}: {error}; allowed an Abaqus .inp file of C3D8 elements"
-        ) from None
+        raise ConfigError(f"housing.mesh_file = {path!r}: {error}; allowed {ALLOWED_FILES}") from None
     if len(mesh.nodes) > MAX_NODES:
         raise ConfigError(
             f"housing.mesh_file = {path!r}: {len(mesh.nodes)} nodes, allowed at most {MAX_NODES} (a coarser mesh)"
@@ -186,17 +192,24 @@ def parse_housing(t) -> HousingConfig:
     )
     wall = t.number("wall_thickness_mm", 15.0, low=0.0, low_open=True, high=0.5e3 * min(outer), high_open=True) * 1e-3
     element = t.number("element_size_mm", 30.0, low=1.0, high=2000.0) * 1e-3
+    element_type = t.choice("element", "C3D8I", tuple(BOX_ELEMENTS))
     mesh_file = t.data.get("mesh_file")
     mesh_unit = t.number("mesh_file_unit_mm", 1.0, low=1e-6, high=1e4) * 1e-3
     if mesh_file is not None:
         mesh_file = t.text("mesh_file", None)
+        if "element" in t.data:
+            raise ConfigError(
+                f"housing.element = {element_type!r} with housing.mesh_file: allowed one of them (the element "
+                "type of a mesh file is the file's)"
+            )
         _check_mesh_file(mesh_file, mesh_unit)
     else:
         t.used.add("mesh_file")
-        nodes = _node_estimate(outer, wall, element)
+        nodes = _node_estimate(outer, wall, element) * _NODES_PER_CORNER[element_type]
         if nodes > MAX_NODES:
             raise ConfigError(
-                f"housing.element_size_mm = {element * 1e3:g}: the box mesh would have about {nodes} nodes, "
+                f"housing.element_size_mm = {element * 1e3:g}: the box mesh of {element_type} would have about "
+                f"{nodes} nodes, "
                 f"allowed at most {MAX_NODES} (a larger element, or a mesh_file)"
             )
     enabled = t.boolean("enabled", False)
@@ -216,6 +229,7 @@ def parse_housing(t) -> HousingConfig:
         outer_m=outer,
         wall_m=wall,
         element_size_m=element,
+        element=element_type,
         mesh_file=mesh_file,
         mesh_unit_m=mesh_unit,
         material=(
@@ -306,6 +320,7 @@ def housing_spec(config_housing: HousingConfig, stages, beam_shafts=()) -> Housi
         damping_ratio=c.damping_ratio,
         mesh_file=c.mesh_file,
         mesh_unit_m=c.mesh_unit_m,
+        element=c.element,
     )
     _check_on_mesh(c, spec)
     return spec

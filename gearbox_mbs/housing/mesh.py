@@ -240,6 +240,11 @@ def longest_edges_m(mesh: HousingMesh) -> np.ndarray:
     return np.max([np.linalg.norm(corners[:, a] - corners[:, b], axis=1) for a, b in edges], axis=0)
 
 
+# A mid-edge node farther than this fraction of its edge's length from the edge's middle is out
+# of place: nodes in another program's order, or an edge folded back (a curved CAD surface moves
+# them by a few per cent; quarter-point crack-tip elements, not a housing's, by 25 %).
+MAX_MID_NODE_OFFSET = 0.25
+
 # How a valid element's nodes run, for the refusal of an inverted one.
 _NODE_ORDER = {
     "tetra": "nodes 1-2-3 counter-clockwise seen from node 4",
@@ -251,7 +256,8 @@ def check_mesh(mesh: HousingMesh, path="mesh", node_ids=None, element_ids=None) 
     """ValueError naming the first fault of `mesh` (read from `path`; `node_ids`, `element_ids`:
     the file's labels of its nodes and elements, for the message; default 1-based indices): a
     coordinate that is not finite, an element using a node twice, a node no element uses (its
-    stiffness would be zero, the reduction singular), an element inverted (nodes in the mirror
+    stiffness would be zero, the reduction singular), a quadratic element's mid-edge node
+    farther than MAX_MID_NODE_OFFSET of its edge from the edge's middle, an element inverted (nodes in the mirror
     order: negative Jacobian everywhere) or degenerate (collapsed, folded or a sliver: a Jacobian
     at a check point at or below MIN_JACOBIAN_RATIO of the element's mean or of a regular
     element's of its longest edge)."""
@@ -275,6 +281,21 @@ def check_mesh(mesh: HousingMesh, path="mesh", node_ids=None, element_ids=None) 
             f"{path}: node {node_ids[unused[0]]} belongs to no element ({unused.size} such nodes); "
             f"allowed only nodes of the {name} elements"
         )
+    if element.nodes > element.corners:
+        x = mesh.nodes[mesh.elements]
+        edges = np.array(element.edges)
+        middle = 0.5 * (x[:, edges[:, 0]] + x[:, edges[:, 1]])
+        length = np.linalg.norm(x[:, edges[:, 0]] - x[:, edges[:, 1]], axis=2)
+        offset = np.linalg.norm(x[:, element.corners :] - middle, axis=2) / np.maximum(length, 1e-300)
+        off = np.nonzero(np.any(offset > MAX_MID_NODE_OFFSET, axis=1))[0]
+        if off.size:
+            k = int(np.argmax(offset[off[0]]))
+            a, b = (int(c) + 1 for c in edges[k])
+            raise ValueError(
+                f"{path}: element {element_ids[off[0]]}'s node {element.corners + k + 1} lies "
+                f"{offset[off[0], k]:.2g} of its edge from the middle of nodes {a}-{b} ({off.size} such elements); "
+                f"allowed within {MAX_MID_NODE_OFFSET:g} ({name} node order)"
+            )
     det = jacobians(mesh)
     inverted = np.nonzero(np.all(det < 0, axis=1))[0]
     if inverted.size:

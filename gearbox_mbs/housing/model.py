@@ -12,7 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gearbox_mbs.housing.mesh import HousingMesh, box_housing_mesh, nearest_node, nodes_within, read_abaqus_inp
+from gearbox_mbs.housing.mesh import HousingMesh, box_housing_mesh, longest_edges_m, nearest_node, nodes_within
+from gearbox_mbs.housing.mesh_convert import as_element
+from gearbox_mbs.housing.mesh_file import read_mesh_file
 from gearbox_mbs.housing.reduction import ReducedHousing, RigidPatch, craig_bampton, linked_housing
 
 AXES = ("x", "y", "z")
@@ -43,8 +45,9 @@ class Accelerometer:
 class HousingSpec:
     """Everything the housing is built from, SI units.
 
-    outer_m (3,) m and wall_m m and element_size_m m describe the box (unused with mesh_file,
-    whose coordinates are in units of mesh_unit_m metres); material (E Pa, nu, rho kg/m^3);
+    outer_m (3,) m and wall_m m and element_size_m m describe the box, element its element
+    type (housing.mesh_convert.BOX_ELEMENTS) (all unused with mesh_file, whose coordinates are
+    in units of mesh_unit_m metres); material (E Pa, nu, rho kg/m^3);
     feet as Seats (patches on the floor); mount_stiffness_n_m None for fixed feet, else N/m per
     foot and direction; cutoff_hz (Hz) selects the fixed-interface modes, max_modes (None: no
     cap) caps their count; damping_ratio
@@ -63,16 +66,17 @@ class HousingSpec:
     damping_ratio: float = 0.02
     mesh_file: str | None = None
     mesh_unit_m: float = 1e-3
+    element: str = "C3D8I"
 
 
 def housing_mesh(spec: HousingSpec) -> HousingMesh:
     """The mesh of `spec`: read from its mesh_file, or the box with grid planes through the
-    seat and foot centres."""
+    seat and foot centres, in elements of spec.element."""
     if spec.mesh_file is not None:
-        return read_abaqus_inp(spec.mesh_file, spec.mesh_unit_m)
+        return read_mesh_file(spec.mesh_file, spec.mesh_unit_m)
     points = np.array([s.point_m for s in (*spec.seats, *spec.feet)])
     through = tuple(tuple(points[:, k]) for k in range(3))
-    return box_housing_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, through)
+    return as_element(box_housing_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, through), spec.element)
 
 
 def _patches(mesh, places):
@@ -90,9 +94,7 @@ def reduced_housing(spec: HousingSpec, mesh: HousingMesh | None = None) -> Reduc
 
 def largest_element_edge_m(mesh: HousingMesh) -> float:
     """The longest element edge (m): how far an accelerometer may sit from its node."""
-    corners = mesh.nodes[mesh.elements]
-    edges = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
-    return float(max(np.linalg.norm(corners[:, a] - corners[:, b], axis=1).max() for a, b in edges))
+    return float(longest_edges_m(mesh).max())
 
 
 def signal_name(accelerometer: str, axis: str) -> str:
