@@ -20,6 +20,29 @@ _LOWER = ("vertex", "line", "triangle", "quad", "polygon")
 ALLOWED_FILES = "a mesh file meshio reads (.inp, .msh, .vtu, ...) of tetra, tetra10, hexahedron or hexahedron20 cells"
 
 
+def _meshio_read(path):
+    """meshio's Mesh of `path`, read by the readers of the formats its extension may hold.
+
+    Not meshio.read: on a file its readers refuse, it prints their errors and calls
+    sys.exit(1) (meshio 5.3, _helpers._read_file), where we owe a one-line refusal. So the
+    readers are called here, from meshio's own table of them (private, hence the pinned
+    meshio in pyproject.toml); ValueError names the file and the last reader's complaint."""
+    import meshio  # only for files that are not .inp: the box and Abaqus files do without it
+    from meshio._helpers import reader_map
+
+    suffix = Path(path).suffix
+    formats = meshio.extension_to_filetypes.get(suffix.lower(), [])
+    if not formats:
+        raise ValueError(f"{path}: extension {suffix or '(none)'!r} is no mesh format meshio reads")
+    complaint = ""
+    for name in formats:
+        try:
+            return reader_map[name](str(path))
+        except Exception as error:  # meshio's readers raise many types on a malformed file
+            complaint = f"{type(error).__name__}: {error}".splitlines()[0] if str(error) else type(error).__name__
+    raise ValueError(f"{path}: meshio cannot read it as {' or '.join(formats)} ({complaint})")
+
+
 def read_mesh_file(path, unit_m=1e-3, key="housing.mesh_file") -> HousingMesh:
     """The mesh in `path`, coordinates times `unit_m` (m per file unit). A `.inp` file goes to
     read_abaqus_inp; any other through meshio, after the same bounded read (a regular file of
@@ -31,12 +54,7 @@ def read_mesh_file(path, unit_m=1e-3, key="housing.mesh_file") -> HousingMesh:
     if Path(path).suffix.lower() == ".inp":
         return read_abaqus_inp(path, unit_m, key)
     read_bytes(path, f"{key} = {str(path)!r}", MAX_INP_BYTES, ALLOWED_FILES)
-    import meshio  # only for files that are not .inp: the box and Abaqus files do without it
-
-    try:
-        data = meshio.read(path)
-    except Exception as error:  # noqa: BLE001 - meshio's readers raise many types for a malformed file
-        raise ValueError(f"{path}: meshio cannot read it ({type(error).__name__}: {error})") from None
+    data = _meshio_read(path)
     points = np.asarray(data.points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"{path}: points of {points.shape[-1]} coordinates; allowed 3D points (x, y, z)")
