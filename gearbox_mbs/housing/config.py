@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearbox_mbs.errors import ConfigError
+from gearbox_mbs.housing.gmsh_box import gmsh_available
 from gearbox_mbs.housing.mesh import grid_lines, nearest_node, nodes_within
 from gearbox_mbs.housing.mesh_convert import BOX_ELEMENTS
 from gearbox_mbs.housing.mesh_file import ALLOWED_FILES, read_mesh_file
@@ -28,6 +29,7 @@ from gearbox_mbs.housing.model import (
     default_seats,
     housing_mesh,
     largest_element_edge_m,
+    seat_bore,
     signal_name,
 )
 from gearbox_mbs.topology import GEAR_NAMES, SHAFT_GEARS
@@ -40,8 +42,10 @@ MAX_NODES = 60000
 # Nodes of the box per corner node of its hexahedral grid, by element: a 20-node hexahedron adds
 # a node on each of the grid's 3 edges per corner, a 10-node tetrahedron on each of Kuhn's 7
 # (3 along the axes, 3 face diagonals, 1 body diagonal); fewer at the box's surfaces, so an
-# upper estimate.
+# upper estimate (gmsh's unstructured C3D10 box of 30 mm edges: 10848 nodes against 13120).
 _NODES_PER_CORNER = {"C3D8I": 1, "C3D4": 1, "C3D20": 4, "C3D10": 8}
+# The box's meshers: (default element, allowed elements) of each.
+MESHERS = {"grid": ("C3D8I", tuple(BOX_ELEMENTS)), "gmsh": ("C3D10", ("C3D10", "C3D4"))}
 LENGTH_MM = (20.0, 20000.0)
 
 
@@ -55,6 +59,8 @@ class HousingConfig:
     wall_m: float
     element_size_m: float
     element: str
+    mesher: str
+    bore_radius_m: float
     mesh_file: str | None
     mesh_unit_m: float
     material: tuple
@@ -192,16 +198,26 @@ def parse_housing(t) -> HousingConfig:
     )
     wall = t.number("wall_thickness_mm", 15.0, low=0.0, low_open=True, high=0.5e3 * min(outer), high_open=True) * 1e-3
     element = t.number("element_size_mm", 30.0, low=1.0, high=2000.0) * 1e-3
-    element_type = t.choice("element", "C3D8I", tuple(BOX_ELEMENTS))
+    mesher = t.choice("mesher", "grid", MESHERS)
+    if mesher == "gmsh" and not gmsh_available():
+        raise ConfigError(
+            'housing.mesher = "gmsh": the gmsh package does not import; allowed "grid", or gmsh installed '
+            '(pip install "gearbox-mbs[mesh]")'
+        )
+    element_type = t.choice("element", *MESHERS[mesher])
+    bore = t.number("bore_radius_mm", 0.0, low=0.0, high=2000.0) * 1e-3
+    if bore > 0 and mesher != "gmsh":
+        raise ConfigError(f'housing.bore_radius_mm = {bore * 1e3:g}: allowed 0 with mesher "grid" (gmsh cuts bores)')
     mesh_file = t.data.get("mesh_file")
     mesh_unit = t.number("mesh_file_unit_mm", 1.0, low=1e-6, high=1e4) * 1e-3
     if mesh_file is not None:
         mesh_file = t.text("mesh_file", None)
-        if "element" in t.data:
-            raise ConfigError(
-                f"housing.element = {element_type!r} with housing.mesh_file: allowed one of them (the element "
-                "type of a mesh file is the file's)"
-            )
+        for key in ("element", "mesher", "bore_radius_mm"):
+            if key in t.data:
+                raise ConfigError(
+                    f"housing.{key} = {t.data[key]!r} with housing.mesh_file: allowed one of them (a mesh file "
+                    "brings its own elements and geometry)"
+                )
         _check_mesh_file(mesh_file, mesh_unit)
     else:
         t.used.add("mesh_file")
@@ -230,6 +246,8 @@ def parse_housing(t) -> HousingConfig:
         wall_m=wall,
         element_size_m=element,
         element=element_type,
+        mesher=mesher,
+        bore_radius_m=bore,
         mesh_file=mesh_file,
         mesh_unit_m=mesh_unit,
         material=(
@@ -321,9 +339,30 @@ def housing_spec(config_housing: HousingConfig, stages, beam_shafts=()) -> Housi
         mesh_file=c.mesh_file,
         mesh_unit_m=c.mesh_unit_m,
         element=c.element,
+        mesher=c.mesher,
+        bore_radius_m=c.bore_radius_m,
     )
+    _check_bores(c, spec)
     _check_on_mesh(c, spec)
     return spec
+
+
+def _check_bores(c: HousingConfig, spec: HousingSpec):
+    """ConfigError for a bore too wide for its seat's patch: the patch (a sphere of the seat's
+    radius about its centre in mid-wall) must reach the bore's surface on both faces of the wall,
+    which needs bore radius < sqrt(seat radius^2 - (wall / 2)^2)."""
+    if c.bore_radius_m <= 0:
+        return
+    for seat in spec.seats:
+        if seat_bore(spec, seat) is None:
+            continue
+        reach = math.sqrt(max(seat.radius_m**2 - (0.5 * c.wall_m) ** 2, 0.0))
+        if c.bore_radius_m >= reach:
+            raise ConfigError(
+                f"housing.bore_radius_mm = {c.bore_radius_m * 1e3:g}: seat {seat.name}'s patch of radius "
+                f"{seat.radius_m * 1e3:g} mm reaches the bore's surface on both wall faces only below "
+                f"{reach * 1e3:.1f} mm; allowed a smaller bore or a larger seat radius"
+            )
 
 
 def _check_on_mesh(c: HousingConfig, spec: HousingSpec):

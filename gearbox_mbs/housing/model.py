@@ -46,8 +46,9 @@ class HousingSpec:
     """Everything the housing is built from, SI units.
 
     outer_m (3,) m and wall_m m and element_size_m m describe the box, element its element
-    type (housing.mesh_convert.BOX_ELEMENTS) (all unused with mesh_file, whose coordinates are
-    in units of mesh_unit_m metres); material (E Pa, nu, rho kg/m^3);
+    type (housing.mesh_convert.BOX_ELEMENTS), mesher "grid" (box_housing_mesh) or "gmsh"
+    (housing.gmsh_box, with bores of bore_radius_m m at the seats in the end walls when > 0)
+    (all unused with mesh_file, whose coordinates are in units of mesh_unit_m metres); material (E Pa, nu, rho kg/m^3);
     feet as Seats (patches on the floor); mount_stiffness_n_m None for fixed feet, else N/m per
     foot and direction; cutoff_hz (Hz) selects the fixed-interface modes, max_modes (None: no
     cap) caps their count; damping_ratio
@@ -67,6 +68,8 @@ class HousingSpec:
     mesh_file: str | None = None
     mesh_unit_m: float = 1e-3
     element: str = "C3D8I"
+    mesher: str = "grid"
+    bore_radius_m: float = 0.0
 
 
 def housing_mesh(spec: HousingSpec) -> HousingMesh:
@@ -74,9 +77,22 @@ def housing_mesh(spec: HousingSpec) -> HousingMesh:
     seat and foot centres, in elements of spec.element."""
     if spec.mesh_file is not None:
         return read_mesh_file(spec.mesh_file, spec.mesh_unit_m)
+    if spec.mesher == "gmsh":
+        from gearbox_mbs.housing.gmsh_box import gmsh_box_mesh
+
+        bores = [b for b in (seat_bore(spec, s) for s in spec.seats) if b is not None]
+        return gmsh_box_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, bores, spec.element == "C3D10")
     points = np.array([s.point_m for s in (*spec.seats, *spec.feet)])
     through = tuple(tuple(points[:, k]) for k in range(3))
     return as_element(box_housing_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, through), spec.element)
+
+
+def seat_bore(spec: HousingSpec, seat: Seat):
+    """(x, y, z, radius) m of the bore at `seat` when spec has bores and the seat lies in an
+    end wall (x within a wall thickness of either end), else None."""
+    x = seat.point_m[0]
+    in_wall = x <= spec.wall_m or x >= spec.outer_m[0] - spec.wall_m
+    return (*seat.point_m, spec.bore_radius_m) if spec.bore_radius_m > 0 and in_wall else None
 
 
 def _patches(mesh, places):
