@@ -75,14 +75,14 @@ def _skfem_matrices(cell_type, corners):
     else:
         mesh = skfem.MeshHex(corners.T, skfem.MeshHex().t)
         base = skfem.ElementHexS2()
-    basis = skfem.Basis(mesh, skfem.ElementVector(base), intorder=6)
+    basis = skfem.Basis(mesh, skfem.ElementVector(base), intorder=4)
     return skfem.asm(linear_elasticity(*lame_parameters(e, nu)), basis).toarray(), skfem.asm(mass, basis).toarray()
 
 
 @pytest.mark.parametrize("cell_type", ["tetra", "tetra10", "hexahedron20"])
 def test_element_matrices_match_scikit_fem(cell_type):
     # An independent implementation of the same element (scikit-fem's Lagrange P1 / P2
-    # tetrahedra and serendipity hexahedron, its own quadrature of order 6) on a skewed
+    # tetrahedra and serendipity hexahedron, its own quadrature of order 4) on a skewed
     # element: the matrices' spectra agree (a spectrum does not depend on how each code numbers
     # its degrees of freedom). Straight-edged (a parallelepiped hexahedron), where both
     # quadratures are exact: agreement to rounding, 1e-12 relative.
@@ -123,10 +123,9 @@ LENGTH, SIDE = 1.0, 0.05
 def _cantilever(element, along):
     """Clamped at x = 0: (lowest bending frequency Hz, mean tip-face deflection m under 1 kN
     in z shared equally by the tip face's nodes) of the LENGTH x SIDE x SIDE steel bar,
-    `along` elements along it, 1 through the section (2 for tetrahedra: Kuhn's split of a
-    single hexahedron through the depth bends stiffly in one plane)."""
-    across = 2 if element.startswith("C3D1") or element == "C3D4" else 1
-    mesh = as_element(block_mesh((LENGTH, SIDE, SIDE), (along, across, across)), element)
+    `along` elements along it, 1 through the section (a C3D4 or C3D10 bar: six tetrahedra in
+    each of those hexahedra)."""
+    mesh = as_element(block_mesh((LENGTH, SIDE, SIDE), (along, 1, 1)), element)
     mass, stiffness = assemble(mesh, *STEEL)
     clamped = np.nonzero(mesh.nodes[:, 0] < 1e-12)[0]
     free = np.setdiff1d(np.arange(mesh.dofs), (3 * clamped[:, None] + np.arange(3)).ravel())
@@ -168,7 +167,7 @@ def test_cantilever_frequency_and_deflection_converge_on_the_beam_values(element
 
 def test_linear_tetrahedra_lock_in_bending():
     # Why the box's default is C3D8I and tetrahedral housings want C3D10: the constant-strain
-    # tetrahedron on the same bar is far too stiff (f1 more than 30 % high at 20 x 2 x 2).
+    # tetrahedron on the same bar is far too stiff (f1 +90 % at 20 x 1 x 1; asserted > +30 %).
     frequency, _ = _cantilever("C3D4", 20)
     assert frequency > 1.3 * F1_HZ
 

@@ -32,15 +32,16 @@ def _free_modes_hz(mesh, count=5):
 def test_box_as_tetrahedra_has_the_modes_of_the_box_as_hexahedra():
     # The free box at 60 mm elements, one element through the 15 mm walls, as C3D8I hexahedra
     # and as C3D10 tetrahedra (six per hexahedron). Measured: the C3D10 box's first 5 elastic
-    # modes lie 2-4 % below the C3D8I box's and 3-5 % above the 20-node hexahedra's on the same
-    # grid, which the finer grids approach (docs/checks.md); tolerance 5 %, the coarse grid's
-    # discretisation error. A locking element (C3D4) is 30 % and more off and fails.
+    # modes lie 2.1-3.9 % below the C3D8I box's (1.2-2.0 % at 40 mm: both converge from above,
+    # on the C3D20 grid's values, docs/checks.md); tolerance 5 %, the coarse grid's
+    # discretisation error.
     grid = box_housing_mesh(OUTER_M, WALL_M, 0.06)
     hexes, tets = (_free_modes_hz(as_element(grid, e)) for e in ("C3D8I", "C3D10"))
     assert np.max(np.abs(tets / hexes - 1)) < 0.05
 
 
 @needs_gmsh
+@pytest.mark.slow
 def test_gmsh_box_has_the_volume_of_its_geometry_and_its_bores():
     # Box less cavity less the bore at the input shaft's seat. The quadratic tetrahedra's
     # curved faces follow the bore's circle closely (measured 1.2e-6 of the volume at 60 mm
