@@ -3,12 +3,14 @@ what building it (mesh, matrices, links, Craig-Bampton) takes.
 
 Run from the repository root:
 
-    PYTHONPATH=. python bench/bench_housing_elements.py [--elements C3D8I,C3D10,...] [--modes N] [--mesh-file F]
+    PYTHONPATH=. python bench/bench_housing_elements.py [--elements C3D8I,C3D10,...] [--modes N]
+        [--mesher grid|gmsh] [--bore-radius-mm R] [--mesh-file F]
 
 The default preset as `rigid3d` with `[housing] enabled = true` (its 6 seats, every shaft in
 both end walls) and `element` set to each of
 `--elements` in turn (default C3D8I, C3D20, C3D10; C3D4 locks in the walls' bending and is for
-comparison only); with `--mesh-file` that file instead, in mm. Prints per mesh the element type,
+comparison only), meshed by `--mesher` (gmsh: C3D10 or C3D4, with bores of `--bore-radius-mm`);
+with `--mesh-file` that file instead, in mm. Prints per mesh the element type,
 nodes and elements, the lowest N fixed-interface frequencies (Hz), their ratio to the first
 mesh's, and the build time (one build each; on a shared machine compare the frequencies, not the
 times).
@@ -41,9 +43,14 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--elements", default="C3D8I,C3D20,C3D10")
     p.add_argument("--modes", type=int, default=5)
+    p.add_argument("--mesher", default="grid", choices=("grid", "gmsh"))
+    p.add_argument("--bore-radius-mm", type=float, default=0.0)
     p.add_argument("--mesh-file", default=None)
     args = p.parse_args(argv)
-    cases = [{"mesh_file": args.mesh_file}] if args.mesh_file else [{"element": e} for e in args.elements.split(",")]
+    box = {"mesher": args.mesher, "bore_radius_mm": args.bore_radius_mm}
+    cases = (
+        [{"mesh_file": args.mesh_file}] if args.mesh_file else [{"element": e, **box} for e in args.elements.split(",")]
+    )
     first = None
     for housing in cases:
         spec = _spec(housing)
@@ -53,7 +60,7 @@ def main(argv=None):
         seconds = time.perf_counter() - start
         hz = reduced.fixed_interface_hz[: args.modes]
         first = hz if first is None else first
-        label = housing.get("element") or Path(housing["mesh_file"]).name
+        label = f"{housing['element']} {args.mesher}" if "element" in housing else Path(housing["mesh_file"]).name
         print(
             f"{label:10s} {mesh.cell_type:12s} {len(mesh.nodes):6d} nodes {len(mesh.elements):6d} elements, "
             f"{len(reduced.fixed_interface_hz)} modes below {spec.cutoff_hz:g} Hz, built in {seconds:.1f} s"
