@@ -47,9 +47,9 @@ class HousingSpec:
 
     outer_m (3,) m and wall_m m and element_size_m m describe the box, element its element
     type (housing.mesh_convert.BOX_ELEMENTS), mesher "grid" (box_housing_mesh) or "gmsh"
-    (housing.gmsh_box, with bores of bore_radius_m m at the seats in the end walls when > 0)
-    (all unused with mesh_file, whose coordinates are in units of mesh_unit_m metres); material (E Pa, nu, rho kg/m^3);
-    feet as Seats (patches on the floor); mount_stiffness_n_m None for fixed feet, else N/m per
+    (housing.gmsh_box, with bores of bore_radius_m m at the seats in the end walls when > 0),
+    all unused with mesh_file, whose coordinates are in units of mesh_unit_m metres; material
+    (E Pa, nu, rho kg/m^3); feet as Seats (patches on the floor); mount_stiffness_n_m None for fixed feet, else N/m per
     foot and direction; cutoff_hz (Hz) selects the fixed-interface modes, max_modes (None: no
     cap) caps their count; damping_ratio
     the modal damping of every mode."""
@@ -81,7 +81,7 @@ def housing_mesh(spec: HousingSpec) -> HousingMesh:
         from gearbox_mbs.housing.gmsh_box import gmsh_box_mesh
 
         bores = [b for b in (seat_bore(spec, s) for s in spec.seats) if b is not None]
-        return gmsh_box_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, bores, spec.element == "C3D10")
+        return gmsh_box_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, bores, quadratic=spec.element == "C3D10")
     points = np.array([s.point_m for s in (*spec.seats, *spec.feet)])
     through = tuple(tuple(points[:, k]) for k in range(3))
     return as_element(box_housing_mesh(spec.outer_m, spec.wall_m, spec.element_size_m, through), spec.element)
