@@ -36,6 +36,7 @@ def run(args) -> int:
         campbell_diagram,
         campbell_summary,
         named_operating_modes,
+        operating_whirl,
         order_crossings,
         runup_range_rpm,
         speed_grid,
@@ -60,6 +61,7 @@ def run(args) -> int:
         crossings = order_crossings(diagram.speeds_rpm, diagram.frequencies_hz, diagram.orders)
         rpm, modes = named_operating_modes(config)
         operating = {"operating_speed_rpm": rpm, "runup_range_rpm": runup_range_rpm(config), "modes": modes}
+        operating["operating_whirl"] = operating_whirl(config)
         summary = campbell_summary(diagram, crossings, operating)
         write_campbell_directory(args.out, diagram, crossings, config.source, summary)
     if args.json:
@@ -69,6 +71,7 @@ def run(args) -> int:
         print(
             f"{args.out}: Campbell diagram of the {config.model.kind} model, {len(speeds)} speeds "
             f"{speeds[0]:.4g}..{speeds[-1]:.4g} rpm, {f.shape[1]} modes "
-            f"{f.min():.4g}..{f.max():.4g} Hz, {len(crossings)} crossings with the order lines (crossings.csv)"
+            f"{f.min():.4g}..{f.max():.4g} Hz, {len(crossings)} crossings with the order lines "
+            "(crossings.csv; critical_speeds.csv with whirl and margin)"
         )
     return 0

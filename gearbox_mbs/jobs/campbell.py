@@ -8,6 +8,13 @@ M^-1 (K + K_mesh) and the damped modes of the first-order system with all its da
 from the variant's linearized matrices (gearbox_mbs/models/modes.py, the same as summary.json's).
 The lumped model has no gyroscopic terms (planar gears, axial masses): its lines move with speed
 only through the load.
+
+The 3D kinds (rigid3d, flexible, on the ground or the housing) are linearized in the housing
+frame with the gyroscopic matrix of every spinning part at that speed (models.stationary): the
+natural frequencies are the undamped gyroscopic modes, each labelled a forward whirl, a
+backward whirl or not a whirl mode (models.whirl), and the damped modes carry the gyroscopic
+matrix with the damping. `critical_speeds` lists where a mode crosses an order line with its
+whirl label and its margin to the operating speed.
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from gearbox_mbs.models.modes import (
     tangent_mesh_stiffness_n_m,
     undamped_frequencies_hz,
 )
+from gearbox_mbs.models.whirl import NONE, gyroscopic_modes
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.progress import Progress
 from gearbox_mbs.results.dirs import commit_dir, make_temp_dir
@@ -46,7 +54,10 @@ class CampbellDiagram:
     stiffness of each stage; `driver_torque_nm` (n,) the input torque of each operating point;
     `orders` {label: order of the input shaft}; `kind`, `coordinates`: the model kind
     linearised and its number of coordinates; `damped` (n,) per speed the damped modes and
-    overdamped poles of the same linearization with all its damping (models.modes.damped_modes)."""
+    overdamped poles of the same linearization with all its damping and the gyroscopic matrix
+    (models.modes.damped_modes); `whirl` (n, modes) per speed and mode "forward", "backward"
+    or "none" and `whirl_ratio` (n, modes) its kappa (models.whirl; all "none" and 0 for the
+    lumped model, which has no spinning inertia on a lateral coordinate)."""
 
     speeds_rpm: np.ndarray
     frequencies_hz: np.ndarray
@@ -56,6 +67,8 @@ class CampbellDiagram:
     kind: str = "lumped"
     coordinates: int = 18
     damped: list = field(default_factory=list)
+    whirl: list = field(default_factory=list)
+    whirl_ratio: np.ndarray | None = None
 
 
 def shaft_and_mesh_orders(config: GearboxConfig, harmonics=3) -> dict:
@@ -78,29 +91,47 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
     require_dynamics(config, "campbell")
     speeds = np.asarray(speeds_rpm, dtype=float)
     chosen = variant(config)
-    freqs, stiff, torque, damped, coordinates = [], [], [], [], 18
+    freqs, stiff, torque, damped, labels, ratios, coordinates = [], [], [], [], [], [], 18
     with Progress("campbell", speeds.size, "speeds", enabled=progress) as shown:
         for rpm in speeds.tolist():
             plant = gearbox_plant(config, severity, input_speed_rad_s=rpm * math.pi / 30)
             k = [tangent_mesh_stiffness_n_m(m) for m in plant.meshes]
-            m, kk, c = chosen.linearized_matrices(plant, k)
-            f, coordinates = undamped_frequencies_hz(m, kk), len(m)
-            damped.append(damped_modes(m, kk, c))
+            st = chosen.stationary_matrices(plant, k)
+            m, kk, g = st.mass, st.stiffness, st.gyroscopic
+            coordinates = len(m)
+            if np.any(g):
+                modes = gyroscopic_modes(m, kk, g, st.pairs)
+                f, w, r = modes.frequencies_hz, list(modes.whirl), modes.whirl_ratio
+            else:
+                f = undamped_frequencies_hz(m, kk)
+                w, r = [NONE] * len(f), np.zeros(len(f))
+            damped.append(damped_modes(m, kk, st.damping + g))
             freqs.append(f)
+            labels.append(w)
+            ratios.append(r)
             stiff.append(k)
             torque.append(plant.operating["driver_torque_nm"])
             shown.advance()
     orders = shaft_and_mesh_orders(config)
+    n = min(len(f) for f in freqs)
     if not chosen.kind.keeps_all_modes:
         # A 3D kind has modes far above any order line (tilts, beam elements): keep those up to
         # twice the highest order line at the top speed, the same number at every speed.
         ceiling = 2.0 * max(orders.values()) * speeds[-1] / 60.0
-        n = max(1, int(np.count_nonzero(freqs[-1] <= ceiling)))
-        freqs = [f[:n] for f in freqs]
+        n = max(1, min(n, int(np.count_nonzero(freqs[-1] <= ceiling))))
         for d in damped:
             d["damped_modes"] = [x for x in d["damped_modes"] if x["frequency_hz"] <= ceiling]
     return CampbellDiagram(
-        speeds, np.array(freqs), np.array(stiff), np.array(torque), orders, config.model.kind, coordinates, damped
+        speeds,
+        np.array([f[:n] for f in freqs]),
+        np.array(stiff),
+        np.array(torque),
+        orders,
+        config.model.kind,
+        coordinates,
+        damped,
+        [w[:n] for w in labels],
+        np.array([r[:n] for r in ratios]),
     )
 
 
@@ -191,6 +222,53 @@ def crossing_margins(crossings, operating_rpm) -> list:
     return sorted(out, key=lambda c: abs(c["margin_percent"]))
 
 
+def critical_speeds(diagram: CampbellDiagram, crossings: list, operating_rpm=None) -> list:
+    """The critical-speed table: each crossing (order_crossings) of a mode with an order line
+    (each shaft's 1x, mesh orders 1-3 of each stage) with the mode's `whirl` label and
+    `whirl_ratio` at the grid speed nearest the crossing and, given `operating_rpm`, its
+    `margin_percent` from it (negative below) and `within_margin` (crossing_margins); sorted
+    by speed."""
+    v = diagram.speeds_rpm
+    out = []
+    for c in crossings:
+        i = int(np.argmin(np.abs(v - c["speed_rpm"])))
+        j = c["mode"] - 1
+        row = {**c, "whirl": diagram.whirl[i][j], "whirl_ratio": float(diagram.whirl_ratio[i, j])}
+        if operating_rpm is not None:
+            margin = 100.0 * (c["speed_rpm"] - operating_rpm) / operating_rpm
+            row |= {"margin_percent": margin, "within_margin": abs(margin) <= 100 * SEPARATION_MARGIN}
+        out.append(row)
+    return out
+
+
+def operating_whirl(config: GearboxConfig, severity=None) -> dict:
+    """The gyroscopic modes at `config`'s own operating point against the same linearization
+    without spin (G = 0): {operating_speed_rpm, max_shift_percent, modes: [{mode, frequency_hz,
+    frequency_without_spin_hz, shift_percent, whirl, whirl_ratio}]} (ascending, rigid-body
+    modes left out); modes empty and the shift 0 for a kind without spinning inertia."""
+    plant = gearbox_plant(config, severity)
+    rpm = float(plant.speeds_rad_s[DRIVER]) * 30 / math.pi
+    st = variant(config).stationary_matrices(plant, [tangent_mesh_stiffness_n_m(m) for m in plant.meshes])
+    if not np.any(st.gyroscopic):
+        return {"operating_speed_rpm": rpm, "max_shift_percent": 0.0, "modes": []}
+    spun = gyroscopic_modes(st.mass, st.stiffness, st.gyroscopic, st.pairs)
+    still = gyroscopic_modes(st.mass, st.stiffness, np.zeros_like(st.gyroscopic))
+    n = min(len(spun.frequencies_hz), len(still.frequencies_hz))
+    shift = 100.0 * (spun.frequencies_hz[:n] / still.frequencies_hz[:n] - 1.0)
+    modes = [
+        {
+            "mode": j + 1,
+            "frequency_hz": float(spun.frequencies_hz[j]),
+            "frequency_without_spin_hz": float(still.frequencies_hz[j]),
+            "shift_percent": float(shift[j]),
+            "whirl": spun.whirl[j],
+            "whirl_ratio": float(spun.whirl_ratio[j]),
+        }
+        for j in range(n)
+    ]
+    return {"operating_speed_rpm": rpm, "max_shift_percent": float(np.max(np.abs(shift))), "modes": modes}
+
+
 def runup_range_rpm(config: GearboxConfig):
     """[start, end] input speeds (rpm) of the config's converter ramp, None unless [operating]
     mode is speed_ramp."""
@@ -249,12 +327,15 @@ def campbell_summary(diagram: CampbellDiagram, crossings: list, operating=None) 
         "overdamped_poles_1_s": [d["overdamped_poles_1_s"] for d in diagram.damped],
         "orders": diagram.orders,
         "crossings": crossings,
+        "whirl": diagram.whirl,
+        "whirl_ratio": diagram.whirl_ratio.tolist(),
+        "critical_speeds": critical_speeds(diagram, crossings, (operating or {}).get("operating_speed_rpm")),
     }
 
 
 def write_campbell_directory(out_dir, diagram: CampbellDiagram, crossings: list, config_data: dict, summary: dict):
-    """Write campbell.csv, crossings.csv, campbell.png, summary.json, config.toml and
-    report.html (gearbox_mbs.report.envelope) into the
+    """Write campbell.csv, crossings.csv, critical_speeds.csv and .json (the summary's
+    critical_speeds), campbell.png, summary.json, config.toml and report.html (gearbox_mbs.report.envelope) into the
     folder `out_dir` (replaced whole, results.dirs rules, kind "campbell"). Returns its Path."""
     from gearbox_mbs.report.envelope import write_campbell_report
 
@@ -277,6 +358,11 @@ def write_campbell_directory(out_dir, diagram: CampbellDiagram, crossings: list,
         (tmp / "campbell.csv").write_text(csv_text(header, rows))
         keys = ["speed_rpm", "frequency_hz", "mode", "order_label", "order"]
         (tmp / "crossings.csv").write_text(csv_text(keys, [[c[k] for k in keys] for c in crossings]))
+        table = summary["critical_speeds"]
+        keys = ["speed_rpm", "frequency_hz", "mode", "whirl", "whirl_ratio", "order_label", "order"]
+        keys += [k for k in ("margin_percent", "within_margin") if table and k in table[0]]
+        (tmp / "critical_speeds.csv").write_text(csv_text(keys, [[c[k] for k in keys] for c in table]))
+        write_json(tmp / "critical_speeds.json", table)
         write_json(tmp / "summary.json", summary)
         write_campbell_report(tmp, diagram, summary, to_toml(config_data))
         commit_dir(tmp, out, "--out", "campbell")

@@ -724,6 +724,30 @@ def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, builder=No
     )
 
 
+def stationary_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, builder=None):
+    """The flexible gearbox (as `builder` makes it, default build_flexible_gearbox) linearized
+    in the housing frame with its gyroscopic matrix (models.stationary; a
+    StationaryLinearization, SI) at its undeflected initial state: the rigid gears and a beam's
+    nodes at rest at psi0 = 0, G from their spin block of M (a beam's consistent polar inertia
+    and its gears'); a reduced shaft's gyroscopic matrix taken out of its damping. Meshes at
+    `mesh_stiffness_n_m` (N/m, one per mesh) or their table's largest stiffness."""
+    from gearbox_mbs.models.rigid3d import support_with_meshes, te_gradients
+    from gearbox_mbs.models.stationary import reduced_body, reduced_pairs, stationary_linearization
+
+    support = _undeflected(builder or build_flexible_gearbox)(plant, None, False)
+    on_beams = {GEAR_NAMES.index(g) for beam in support.beams for g in SHAFT_GEARS[beam.name]}
+    spinning = [[node] for i, node in enumerate(support.gear_nodes) if i not in on_beams]
+    spinning += [list(beam.nodes) for beam in support.beams if beam.reduced is None]
+    reduced = [beam for beam in support.beams if beam.reduced is not None]
+    return stationary_linearization(
+        support,
+        lambda s: support_with_meshes(plant, s, te_gradients(s), mesh_stiffness_n_m),
+        spinning,
+        reduced=[reduced_body(support.mbs, beam) for beam in reduced],
+        pairs=[p for beam in reduced for p in reduced_pairs(support.mbs, beam)],
+    )
+
+
 def flexible_outputs(model: FlexibleGearbox, states=None):
     """The run's ModelOutputs from its stored states (`states`, default model.stored_states()):
     rigid3d's (gear nodes, rotors, tilt springs) with the gears' accelerations Exudyn's own, plus

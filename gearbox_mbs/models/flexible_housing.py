@@ -32,6 +32,7 @@ from gearbox_mbs.models.flexible import (
     static_start_positions,
 )
 from gearbox_mbs.models.flexible import linearized_matrices as flexible_linearized_matrices
+from gearbox_mbs.models.flexible import stationary_matrices as flexible_stationary_matrices
 from gearbox_mbs.models.housing_exudyn import add_housing, housing_coordinates
 from gearbox_mbs.models.rigid3d import PLANT_AXIS_COORDINATE
 from gearbox_mbs.models.rigid3d_housing import HOUSING_OUTPUTS, HousingParts, _reduced, housing_outputs
@@ -161,6 +162,12 @@ def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     meshes at their largest stiffness or at `mesh_stiffness_n_m` (N/m, one per mesh):
     models.flexible's on this builder."""
     return flexible_linearized_matrices(plant, mesh_stiffness_n_m, builder=build_housed_flexible_gearbox)
+
+
+def stationary_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
+    """The housed flexible gearbox in the housing frame with its gyroscopic matrix
+    (models.flexible.stationary_matrices on this builder)."""
+    return flexible_stationary_matrices(plant, mesh_stiffness_n_m, builder=build_housed_flexible_gearbox)
 
 
 def housed_flexible_outputs(model: FlexibleGearbox):

@@ -18,6 +18,7 @@ import numpy as np
 from gearbox_mbs.config import MODEL_KINDS
 from gearbox_mbs.errors import ConfigError
 from gearbox_mbs.models.base import ModelKind, ModelOutputs, first_order_system
+from gearbox_mbs.models.whirl import StationaryLinearization
 
 KINDS = {
     "lumped": ModelKind(
@@ -85,6 +86,17 @@ class Variant:
         """(M, K, C), each (n, n) SI, at the operating point; meshes at their largest stiffness
         or at `mesh_stiffness_n_m` (N/m, one per mesh)."""
         return self.module.linearized_matrices(plant, mesh_stiffness_n_m)
+
+    def stationary_matrices(self, plant, mesh_stiffness_n_m=None) -> StationaryLinearization:
+        """The linearization in the housing frame with the spinning parts' gyroscopic matrix
+        (models.whirl.StationaryLinearization, SI), meshes as in `linearized_matrices`. A kind
+        whose module has none (lumped: planar gears, no spinning inertia on any lateral
+        coordinate) gives its linearized matrices with G = 0 and no whirl pairs."""
+        own = getattr(self.module, "stationary_matrices", None)
+        if own is not None:
+            return own(plant, mesh_stiffness_n_m)
+        m, k, c = (np.asarray(x, dtype=float) for x in self.linearized_matrices(plant, mesh_stiffness_n_m))
+        return StationaryLinearization(m, k, c, np.zeros_like(m), ())
 
     def linearized_system(self, plant, mesh_stiffness_n_m=None) -> np.ndarray:
         """First-order matrix (2n, 2n), 1/s and 1/s^2, of `linearized_matrices`."""

@@ -857,5 +857,24 @@ def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, housed=Fal
     return support_with_meshes(plant, support, te_gradients(support), mesh_stiffness_n_m)
 
 
+def stationary_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None, housed=False):
+    """The gearbox linearized in the housing frame with its bodies' gyroscopic matrix
+    (models.stationary; a StationaryLinearization, SI): linearized_matrices' build with each
+    body at rest at psi0 = 0, G from each body's polar inertia and a further gear's (gear3 on
+    the intermediate body, on its own spin), each mesh at `mesh_stiffness_n_m` (N/m, one per
+    mesh) or its table's largest stiffness."""
+    from gearbox_mbs.models.stationary import stationary_linearization
+
+    support = _build(plant, None, meshes=False, housed=housed)
+    mbs = support.mbs
+    further = [(r.node, mbs.GetNodeODE2Index(n)) for r in support.bodies for n in r.spin_nodes.values()]
+    return stationary_linearization(
+        support,
+        lambda s: support_with_meshes(plant, s, te_gradients(s), mesh_stiffness_n_m),
+        [[r.node] for r in support.bodies],
+        further,
+    )
+
+
 build = build_rigid3d_shafts_gearbox
 outputs = rigid3d_shafts_outputs

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from gearbox_mbs.models.rigid3d_shafts import build_rigid3d_shafts_gearbox, rigid3d_shafts_outputs
 from gearbox_mbs.models.rigid3d_shafts import linearized_matrices as shafts_linearized_matrices
+from gearbox_mbs.models.rigid3d_shafts import stationary_matrices as shafts_stationary_matrices
 from gearbox_mbs.plant import GearboxPlant
 
 
@@ -20,6 +21,12 @@ def build(plant: GearboxPlant, output_period_s=None, meshes=True, static=True):
 def linearized_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
     """(M, K, C) (n x n, SI) of the housed gearbox (rigid3d_shafts.linearized_matrices)."""
     return shafts_linearized_matrices(plant, mesh_stiffness_n_m, housed=True)
+
+
+def stationary_matrices(plant: GearboxPlant, mesh_stiffness_n_m=None):
+    """The housed gearbox in the housing frame with its gyroscopic matrix
+    (rigid3d_shafts.stationary_matrices)."""
+    return shafts_stationary_matrices(plant, mesh_stiffness_n_m, housed=True)
 
 
 outputs = rigid3d_shafts_outputs

@@ -15,6 +15,8 @@ from gearbox_mbs.topology import DRIVER, TOPOLOGY
 # Crossings within this fraction of the operating speed are named (jobs.campbell's value).
 NAMED_CROSSING_RANGE = 0.25
 _ORDER_STYLE = {"fm1": ("C3", "-"), "fm2": ("C0", "-"), "fr": ("0.4", ":")}
+# Modes by whirl (models.whirl): forward solid green, backward dashed purple, others thin black.
+_WHIRL_STYLE = {"forward": ("C2", "-", 1.6), "backward": ("C4", "--", 1.6), "none": ("k", "-", 1.0)}
 
 
 def _style(label):
@@ -32,7 +34,8 @@ def _free_slots(wanted_px, gap_px):
 
 
 def plot_campbell(diagram, crossings, path=None, operating_rpm=None, runup_rpm=None, modes=None, margin=0.10):
-    """Natural frequencies (Hz) against input speed (rpm) with the shaft and mesh order lines
+    """Natural frequencies (Hz) against input speed (rpm), forward whirl branches solid green and
+    backward ones dashed purple where `diagram.whirl` labels them, with the shaft and mesh order lines
     (labelled at their right end) and their crossings marked; with `operating_rpm` the
     operating speed (a line) and its +-`margin` separation band (shaded), the crossings within
     25 % of it named with order, mode and margin in %; `runup_rpm` [start, end] the run-up's
@@ -57,14 +60,15 @@ def plot_campbell(diagram, crossings, path=None, operating_rpm=None, runup_rpm=N
             label=f"+-{100 * margin:g} % separation margin",
         )
         ax.axvline(operating_rpm, color="tab:orange", lw=1.5, label=f"operating speed {operating_rpm:.1f} rpm")
+    whirl = getattr(diagram, "whirl", None) or [["none"] * f.shape[1]] * len(v)
+    legend = {"none": "natural frequencies (mode number, dominant coordinate)"}
+    legend |= {"forward": "forward whirl", "backward": "backward whirl (dashed)"}
     for j in range(f.shape[1]):
-        ax.plot(
-            v,
-            f[:, j],
-            color="k",
-            lw=1.0,
-            label="natural frequencies (mode number, dominant coordinate)" if j == 0 else None,
-        )
+        # One segment per speed step, styled by its whirl where both ends agree.
+        for i in range(len(v) - 1):
+            kind = whirl[i][j] if whirl[i][j] == whirl[i + 1][j] else "none"
+            color, ls, lw = _WHIRL_STYLE[kind]
+            ax.plot(v[i : i + 2], f[i : i + 2, j], color=color, ls=ls, lw=lw, label=legend.pop(kind, None))
     shaft_lines = 0
     for label, order in diagram.orders.items():
         color, ls = _style(label)

@@ -43,6 +43,7 @@ def diagram_from_summary(summary):
         speeds_rpm=np.asarray(summary["speeds_rpm"], dtype=float),
         frequencies_hz=np.asarray(summary["natural_frequencies_hz"], dtype=float),
         orders=summary["orders"],
+        whirl=summary.get("whirl"),
     )
 
 
