@@ -143,3 +143,47 @@ def test_campbell_on_the_housing_adds_the_housing_modes():
     below = lambda d: int(np.count_nonzero(d.frequencies_hz[0] < 2000.0))  # noqa: E731
     assert below(housed) > below(ground)
     assert housed.frequencies_hz[0, 0] == pytest.approx(ground.frequencies_hz[0, 0], rel=0.01)
+
+
+def test_critical_speed_table_takes_the_whirl_at_the_nearest_speed_and_the_margin():
+    """A forward branch at 100 Hz and a backward one at 250 Hz, order 10: the crossings at 600
+    and 1500 rpm carry the label of the grid speed nearest them and their margin from a 1000 rpm
+    operating speed (-40 % and +50 %)."""
+    from types import SimpleNamespace
+
+    from gearbox_mbs.jobs.campbell import critical_speeds
+
+    speeds = np.linspace(0.0, 2000.0, 5)
+    freqs = np.tile([100.0, 250.0], (5, 1))
+    diagram = SimpleNamespace(
+        speeds_rpm=speeds,
+        whirl=[["forward", "backward"]] * 5,
+        whirl_ratio=np.tile([0.9, -0.8], (5, 1)),
+    )
+    table = critical_speeds(diagram, order_crossings(speeds, freqs, {"10x": 10.0}), 1000.0)
+    assert [(c["mode"], c["whirl"]) for c in table] == [(1, "forward"), (2, "backward")]
+    assert [c["margin_percent"] for c in table] == pytest.approx([-40.0, 50.0])
+    assert [c["within_margin"] for c in table] == [False, False]
+    assert table[1]["whirl_ratio"] == pytest.approx(-0.8)
+
+
+@pytest.mark.slow
+def test_rigid3d_campbell_labels_whirl_and_writes_the_critical_speed_table(tmp_path):
+    """`campbell --model rigid3d` at the operating speed and twice it: the housing-frame
+    gyroscopic modes carry forward and backward whirl pairs (the intermediate body's tilt
+    modes near 2.4 and 3.4 kHz), critical_speeds.csv/.json hold every crossing with its whirl
+    and margin, and summary.json the gyroscopic shift at the operating speed, below 0.1 % on
+    this rig (the spins, 21-96 rad/s, are tiny against the tilt modes)."""
+    out = tmp_path / "camp3d"
+    proc = run_cli("campbell", "--model", "rigid3d", "--speeds-rpm", "202:404:2", "--out", out, "--json", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads(proc.stdout)
+    assert {"forward", "backward"} <= set(s["whirl"][0]) and len(s["whirl"][0]) == len(s["natural_frequencies_hz"][0])
+    header = (out / "critical_speeds.csv").read_text().splitlines()[0]
+    assert header == "speed_rpm,frequency_hz,mode,whirl,whirl_ratio,order_label,order,margin_percent,within_margin"
+    table = json.loads((out / "critical_speeds.json").read_text())
+    assert len(table) == len(s["crossings"]) and table == s["critical_speeds"]
+    assert all(c["whirl"] in ("forward", "backward", "none") for c in table)
+    w = s["operating_whirl"]
+    assert 0 < w["max_shift_percent"] < 0.1
+    assert {m["whirl"] for m in w["modes"]} >= {"forward", "backward"}

@@ -77,12 +77,14 @@ def test_craig_bampton_is_exact_with_every_mode_and_keeps_a_rigid_spin_free():
 
 
 @pytest.mark.slow
-def test_the_gyroscopic_matrix_is_skew_and_the_gears_polar_inertia():
-    # J_p Omega [[0, 1], [-1, 0]] per node on (theta_y, theta_z): skew (no work, so no term in
-    # the energy balance), and on a gear node its polar inertia plus the shaft's share.
+def test_the_gyroscopic_matrix_is_consistent_with_the_mass_and_holds_the_whole_polar_inertia():
+    # G = M's spin block placed skew on (theta_y, theta_z): skew (no work, so no term in the
+    # energy balance), and summed over its node pairs the whole polar inertia, rho J L of the
+    # shaft (the element shape functions sum to one) plus the gears' (closed form; 1e-12: sums
+    # of a few dozen terms).
     from gearbox_mbs.beam_shaft import shaft_layout
     from gearbox_mbs.models.flexible import bare_gear, shaft_geometry
-    from gearbox_mbs.models.reduced_shaft import node_polar_inertias, shaft_with_gears
+    from gearbox_mbs.models.reduced_shaft import shaft_with_gears
 
     config = _config()
     plant = gearbox_plant(config)
@@ -90,14 +92,12 @@ def test_the_gyroscopic_matrix_is_skew_and_the_gears_polar_inertia():
     layout = shaft_layout(geometry)
     mat = (config.material.youngs_modulus_pa, config.material.poisson_ratio, config.material.density_kg_m3)
     gears = [(node, *bare_gear(plant, i)) for i, node in zip((1, 2), layout.gear_index)]
-    _, _, g = shaft_with_gears(geometry, mat, gears)
-    assert np.allclose(g, -g.T)
-    shaft_polar = node_polar_inertias(layout.x_m, layout.diameters_m, mat[2])
-    node = int(layout.gear_index[0])
-    assert g[6 * node + 4, 6 * node + 5] == pytest.approx(gears[0][2] + shaft_polar[node], rel=1e-12)
-    assert shaft_polar.sum() == pytest.approx(
-        mat[2] * math.pi * 0.03**4 / 32 * 0.25, rel=1e-12
-    )  # rho J L of the 30 mm x 250 mm shaft
+    m, _, g = shaft_with_gears(geometry, mat, gears)
+    assert np.allclose(g, -g.T, rtol=0, atol=0)
+    spin = np.arange(3, m.shape[0], 6)
+    assert np.array_equal(g[np.ix_(spin + 1, spin + 2)], m[np.ix_(spin, spin)])
+    shaft_polar = mat[2] * math.pi * 0.03**4 / 32 * 0.25  # rho J L of the 30 mm x 250 mm shaft
+    assert g[np.ix_(spin + 1, spin + 2)].sum() == pytest.approx(shaft_polar + gears[0][2] + gears[1][2], rel=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,11 @@ them: that is why the reduced body is exact without a floating frame, docs/exudy
 Craig-Bampton (Craig and Bampton 1968): the interface is every coordinate of the gear, seat and
 coupling nodes; the interior follows by the static constraint modes Psi = -K_ii^-1 K_ib plus
 the fixed-interface modes Phi (K_ii, M_ii) up to a cutoff frequency; T = [[I, 0], [Psi, Phi]],
-M_r = T^T M T, K_r = T^T K T. The spin's gyroscopic coupling of each node's polar inertia J_p
-(gear plus its share of the shaft), J_p Omega [[0, 1], [-1, 0]] on (theta_y, theta_z), reduced
-the same way, is the body's damping matrix (skew: it does no work), at the operating speed.
+M_r = T^T M T, K_r = T^T K T. The spin's gyroscopic coupling, Omega times M's spin block
+(the beam's polar inertia as its elements interpolate the rotations, plus the gears') placed
+skew on (theta_y, theta_z), the gyroscopic matrix consistent with the beam's own mass matrix,
+reduced the same way, is the body's damping matrix (skew: it does no work), at the operating
+speed.
 
 Pure numpy except `beam_matrices`, which asks Exudyn for the beam's linearization.
 """
@@ -25,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gearbox_mbs.beam_shaft import ShaftGeometry, add_beam_shaft, shaft_layout
+from gearbox_mbs.beam_shaft import ShaftGeometry, add_beam_shaft
 
 NODE_DOF = 6
 SPIN = 3
@@ -44,18 +46,6 @@ def beam_matrices(geometry: ShaftGeometry, youngs_modulus_pa, poisson_ratio, den
     m, k = (np.asarray(x, dtype=float) for x in ComputeLinearizedSystem(mbs)[:2])
     order = [mbs.GetNodeODE2Index(n) + c for n in beam.nodes for c in range(NODE_DOF)]
     return m[np.ix_(order, order)], k[np.ix_(order, order)]
-
-
-def node_polar_inertias(x_m, diameters_m, density_kg_m3) -> np.ndarray:
-    """(n,) kg m^2: the shaft's polar inertia lumped at its nodes x_m (n,) m, each element's
-    rho J l (diameters_m (n - 1,) m) shared equally by its two nodes (what spins with Omega)."""
-    x = np.asarray(x_m, dtype=float)
-    d = np.asarray(diameters_m, dtype=float)
-    element = density_kg_m3 * math.pi * d**4 / 32.0 * np.diff(x)
-    out = np.zeros(len(x))
-    out[:-1] += 0.5 * element
-    out[1:] += 0.5 * element
-    return out
 
 
 @dataclass(frozen=True)
@@ -120,11 +110,10 @@ def shaft_with_gears(geometry: ShaftGeometry, material, gears):
     """(M, K, G) (6 n x 6 n) of the beam of `geometry` in `material` (E Pa, nu, rho kg/m^3) with
     the rigid `gears` added at their nodes: [(layout gear index, mass kg, polar kg m^2,
     diametral kg m^2)] (beam_shaft.shaft_layout's node of each gear position); G per unit spin
-    rate from the nodes' polar inertias (the shaft's, node_polar_inertias, plus the gears')."""
+    rate, consistent with M: its spin block (the beam's polar inertia as its elements
+    interpolate the rotations, plus the gears') placed skew on the tilts."""
     e, nu, rho = material
     m, k = beam_matrices(geometry, e, nu, rho)
-    layout = shaft_layout(geometry)
-    polar = node_polar_inertias(layout.x_m, layout.diameters_m, rho)
     for node, mass, j_p, j_d in gears:
         base = NODE_DOF * int(node)
         for c in range(3):
@@ -132,10 +121,10 @@ def shaft_with_gears(geometry: ShaftGeometry, material, gears):
         m[base + SPIN, base + SPIN] += j_p
         m[base + 4, base + 4] += j_d
         m[base + 5, base + 5] += j_d
-        polar[int(node)] += j_p
+    spin = np.arange(SPIN, m.shape[0], NODE_DOF)
+    # H_y = J_d theta_y' + J_p Omega theta_z, H_z = J_d theta_z' - J_p Omega theta_y, with the
+    # polar inertia J_p the spin block of M (node to node).
     g = np.zeros_like(m)
-    for node, j_p in enumerate(polar):
-        y, z = NODE_DOF * node + 4, NODE_DOF * node + 5
-        # H_y = J_d theta_y' + J_p Omega theta_z, H_z = J_d theta_z' - J_p Omega theta_y.
-        g[y, z], g[z, y] = j_p, -j_p
+    g[np.ix_(spin + 1, spin + 2)] = m[np.ix_(spin, spin)]
+    g[np.ix_(spin + 2, spin + 1)] = -m[np.ix_(spin, spin)]
     return m, k, g
