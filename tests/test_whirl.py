@@ -211,3 +211,20 @@ def test_rigid3d_gyroscopic_matrix_is_skew_and_its_whirl_pairs_split_the_right_w
         assert pairs, modes.whirl
         gaps.append(pairs[0][1] - pairs[0][0])
     assert gaps[1] > gaps[0] > 0
+
+
+@pytest.mark.slow
+def test_reduced_shaft_whirl_matches_the_full_beam():
+    """The flexible kind at four times its operating speed (a larger split): the Craig-Bampton
+    shaft's gyroscopic modes below 5 kHz within 0.5 % of the full beam's (the reduction's
+    target; measured 0.09 %), with the same whirl label each (its G is the beam's, reduced)."""
+    modes = {}
+    for shaft_model in ("reduced", "beam"):
+        config = load_config(None, None, {"model.kind": "flexible", "model.shaft_model": shaft_model})
+        plant = gearbox_plant(config, input_speed_rad_s=4 * 202 * math.pi / 30)
+        st = variant(config).stationary_matrices(plant, _stiffness(plant))
+        modes[shaft_model] = gyroscopic_modes(st.mass, st.stiffness, st.gyroscopic, st.pairs)
+    beam, reduced = modes["beam"], modes["reduced"]
+    n = int(np.count_nonzero(beam.frequencies_hz < 5000.0))
+    assert reduced.frequencies_hz[:n] == pytest.approx(beam.frequencies_hz[:n], rel=0.005)
+    assert reduced.whirl[:n] == beam.whirl[:n] and {FORWARD, BACKWARD} <= set(beam.whirl[:n])

@@ -57,7 +57,8 @@ class CampbellDiagram:
     overdamped poles of the same linearization with all its damping and the gyroscopic matrix
     (models.modes.damped_modes); `whirl` (n, modes) per speed and mode "forward", "backward"
     or "none" and `whirl_ratio` (n, modes) its kappa (models.whirl; all "none" and 0 for the
-    lumped model, which has no spinning inertia on a lateral coordinate)."""
+    lumped model, which has no spinning inertia on a lateral coordinate); `gyroscopic`: whether
+    the linearization had spinning parts (the 3D kinds, in the housing frame)."""
 
     speeds_rpm: np.ndarray
     frequencies_hz: np.ndarray
@@ -69,6 +70,7 @@ class CampbellDiagram:
     damped: list = field(default_factory=list)
     whirl: list = field(default_factory=list)
     whirl_ratio: np.ndarray | None = None
+    gyroscopic: bool = False
 
 
 def shaft_and_mesh_orders(config: GearboxConfig, harmonics=3) -> dict:
@@ -91,7 +93,7 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
     require_dynamics(config, "campbell")
     speeds = np.asarray(speeds_rpm, dtype=float)
     chosen = variant(config)
-    freqs, stiff, torque, damped, labels, ratios, coordinates = [], [], [], [], [], [], 18
+    freqs, stiff, torque, damped, labels, ratios, coordinates, spinning = [], [], [], [], [], [], 18, False
     with Progress("campbell", speeds.size, "speeds", enabled=progress) as shown:
         for rpm in speeds.tolist():
             plant = gearbox_plant(config, severity, input_speed_rad_s=rpm * math.pi / 30)
@@ -100,6 +102,7 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
             m, kk, g = st.mass, st.stiffness, st.gyroscopic
             coordinates = len(m)
             if np.any(g):
+                spinning = True
                 modes = gyroscopic_modes(m, kk, g, st.pairs)
                 f, w, r = modes.frequencies_hz, list(modes.whirl), modes.whirl_ratio
             else:
@@ -132,6 +135,7 @@ def campbell_diagram(config: GearboxConfig, speeds_rpm, severity=None, progress=
         damped,
         [w[:n] for w in labels],
         np.array([r[:n] for r in ratios]),
+        spinning,
     )
 
 
@@ -314,7 +318,12 @@ def campbell_summary(diagram: CampbellDiagram, crossings: list, operating=None) 
         "model": {
             "kind": diagram.kind,
             "coordinates": diagram.coordinates,
-            "linearisation": "tangent mesh stiffness; natural frequencies undamped, damped modes with all damping",
+            "linearisation": (
+                "housing frame, tangent mesh stiffness; natural frequencies undamped with the gyroscopic matrix, "
+                "damped modes with all damping and it"
+                if diagram.gyroscopic
+                else "tangent mesh stiffness; natural frequencies undamped, damped modes with all damping"
+            ),
         },
         "speeds_rpm": diagram.speeds_rpm.tolist(),
         "natural_frequencies_hz": diagram.frequencies_hz.tolist(),

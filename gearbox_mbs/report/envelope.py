@@ -87,6 +87,36 @@ def campbell_report_html(summary, config_text, png) -> str:
             ident="diagram",
         )
     ]
+    whirl = summary.get("operating_whirl") or {}
+    if whirl.get("modes"):
+        # Forward and backward whirl pairs: the gyroscopic split of the housing-frame modes.
+        parts.append(
+            section(
+                "Whirl at the operating speed",
+                paragraph(
+                    f"Housing-frame gyroscopic modes against the same linearization without spin: the largest "
+                    f"shift is {whirl['max_shift_percent']:.3g} %. Whirl: the sense of the spinning parts' orbits "
+                    "against the spin (docs/model.md, 'Whirl in the stationary frame')."
+                ),
+                table_html(
+                    ["mode", "frequency (Hz)", "without spin (Hz)", "shift (%)", "whirl", "kappa"],
+                    [
+                        [
+                            str(m["mode"]),
+                            f"{m['frequency_hz']:.2f}",
+                            f"{m['frequency_without_spin_hz']:.2f}",
+                            f"{m['shift_percent']:+.2e}",
+                            m["whirl"],
+                            f"{m['whirl_ratio']:+.3f}",
+                        ]
+                        for m in whirl["modes"]
+                    ],
+                    "whirl",
+                    text_columns=(4,),
+                ),
+                ident="whirl",
+            )
+        )
     margins = summary.get("crossing_margins")
     if margins is not None:
         band = summary.get("separation_margin_percent", 10.0)
@@ -99,10 +129,14 @@ def campbell_report_html(summary, config_text, png) -> str:
             if inside
             else paragraph(f"No crossing within +-{band:g} % of the operating speed.")
         )
+        whirl_of = {
+            (c["order_label"], c["mode"], c["speed_rpm"]): c["whirl"] for c in summary.get("critical_speeds", [])
+        }
         rows = [
             [
                 c["order_label"],
                 str(c["mode"]),
+                whirl_of.get((c["order_label"], c["mode"], c["speed_rpm"]), "none"),
                 f"{c['speed_rpm']:.1f}",
                 f"{c['frequency_hz']:.1f}",
                 f"{c['margin_percent']:+.1f}",
@@ -115,14 +149,15 @@ def campbell_report_html(summary, config_text, png) -> str:
                 "Crossings and separation margins",
                 verdict,
                 paragraph(
-                    "Every crossing of a mode with an order line (crossings.csv), nearest the operating speed first; "
+                    "Every crossing of a mode with an order line (crossings.csv; with its whirl in "
+                    "critical_speeds.csv), nearest the operating speed first; "
                     "margin: the crossing's speed from the operating speed in % of it."
                 ),
                 table_html(
-                    ["order", "mode", "speed (rpm)", "frequency (Hz)", "margin (%)", f"clear of +-{band:g} %"],
+                    ["order", "mode", "whirl", "speed (rpm)", "frequency (Hz)", "margin (%)", f"clear of +-{band:g} %"],
                     rows,
                     "crossings",
-                    text_columns=(0, 5),
+                    text_columns=(0, 2, 6),
                 ),
                 ident="crossings",
             )

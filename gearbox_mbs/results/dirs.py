@@ -70,6 +70,8 @@ CAMPBELL_FILES = REPORT_FILES | {
     "summary.json.tmp",
     "campbell.csv",
     "crossings.csv",
+    "critical_speeds.csv",
+    "critical_speeds.json",
     "campbell.png",
     "campbell.png.tmp",
 }
