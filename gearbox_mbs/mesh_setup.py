@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,7 +20,9 @@ from user_forces.backlash import (
     minimum_normal_backlash_m,
     transverse_backlash_m,
 )
+from user_forces.face_load import lead_separation_m, slice_axial_positions_m
 from user_forces.hertz_contact import effective_modulus
+from user_forces.iso6336 import face_load_factor as iso_face_load_factor
 from user_forces.lubrication import Oil
 from user_forces.mesh_stiffness import SliceStiffnessTable, mesh_stiffness, slice_stiffness_table
 from user_forces.mesh_tables import FrictionSpec, MeshTable, OperatingPoint, build_mesh_table
@@ -33,7 +35,8 @@ PROFILE_POINTS = 241
 class StageMesh:
     """Everything about one stage's mesh: tables, the wear map (or None) and which gear wears;
     `back_table` the unworn back flanks' table and `backlash_m` (m) the transverse backlash
-    along the line of action (`stage_backlash_m`)."""
+    along the line of action (`stage_backlash_m`); `mismatch_m` the misalignment across the face
+    the tables carry (m)."""
 
     stage: StageConfig
     stiffness: SliceStiffnessTable
@@ -42,6 +45,9 @@ class StageMesh:
     worn_teeth: int | None
     back_table: MeshTable | None = None
     backlash_m: float | None = None
+    mismatch_m: float = 0.0  # f_beta (m) the tables' lead separation carries (user_forces.face_load)
+    # Where a system mismatch came from (models.face_alignment.aligned_plant); empty: given only.
+    misalignment: dict = field(default_factory=dict)
 
 
 def stage_backlash_m(stage: StageConfig) -> float:
@@ -163,10 +169,13 @@ def stage_mesh(
     wear: WearConfig | None = None,
     severity=None,
     wear_map: WearMap | None = None,
+    system_mismatch_m: float = 0.0,
 ) -> StageMesh:
     """The mesh of stage `index` (0-based) at an operating point; wear applies to wear.stage only.
     `wear_map` (a WearMap of the worn gear, wear.worn_gear of this stage) replaces the map the
-    config's wear model would make (a wear map grown over operating hours: jobs.wear_run)."""
+    config's wear model would make (a wear map grown over operating hours: jobs.wear_run).
+    `system_mismatch_m` (m): the misalignment across the face the multibody model's static
+    deflection gives (models.face_alignment), added to the stage's mesh_misalignment_um."""
     stage = config.stages[index]
     mat = config.material
     stiffness = slice_stiffness_table(
@@ -191,18 +200,63 @@ def stage_mesh(
         "poisson_ratio": mat.poisson_ratio,
         "points_per_mesh_period": points,
     }
+    mismatch = stage.mesh_misalignment_m + system_mismatch_m
+    lead = lead_separation_m(stage.geometry.face_width_m, stage.slices, mismatch, stage.driver.lead, stage.driven.lead)
     try:
         with np.errstate(over="ignore", invalid="ignore"):  # an overflowing law is refused below, by name
-            table = build_mesh_table(stage.geometry, stiffness, wear=wear_map, worn_teeth=teeth, **common)
+            table = build_mesh_table(
+                stage.geometry, stiffness, wear=wear_map, worn_teeth=teeth, lead_gap_m=lead, **common
+            )
     except ValueError as e:
         raise ConfigError(f"wear.severity: {e}") from None
     _check_friction(table, index)
     warn_scuffing_risk(config, table, index)
     with np.errstate(over="ignore", invalid="ignore"):
+        # The back flanks see the mismatch mirrored (the end the drive flanks open, they close).
         back = build_mesh_table(
-            stage.geometry, stiffness, back_flank_phase_m=back_flank_phase_m(stage.geometry, backlash), **common
+            stage.geometry,
+            stiffness,
+            back_flank_phase_m=back_flank_phase_m(stage.geometry, backlash),
+            lead_gap_m=lead_separation_m(
+                stage.geometry.face_width_m, stage.slices, -mismatch, stage.driver.lead, stage.driven.lead
+            ),
+            **common,
         )
-    return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash)
+    return StageMesh(stage, stiffness, table, wear_map, teeth, back, backlash, mismatch)
+
+
+def face_load_summary(sm: StageMesh) -> dict:
+    """The face-load distribution of a stage's drive-flank table at its operating point (JSON-
+    ready; user_forces.face_load.face_load_profile): K_Hbeta of the load per unit width averaged
+    over the table's roll positions (one mesh period, or a revolution of the worn gear), its
+    largest instantaneous value, the loaded share of the face, the load per slice (N/m) at the
+    slice centres (m, from mid-face along +z), the mismatch and lead modifications the table
+    carries, and ISO 6336-1's K_Hbeta of that mismatch alone with c_gamma the table's mean
+    stiffness of every slice that can touch per unit width (a linear mismatch on uniform springs,
+    no lead modification: the comparison, not the model)."""
+    stage, table = sm.stage, sm.table
+    g = stage.geometry
+    fl = table.info["face_load"]
+    return {
+        "face_load_factor": fl["face_load_factor"],
+        "basis": "cycle mean: load per unit width averaged over the table's roll positions at the static TE",
+        "peak_face_load_factor": fl["peak_face_load_factor"],
+        "loaded_face_fraction": fl["loaded_face_fraction"],
+        "mismatch_m": sm.mismatch_m,
+        "misalignment": sm.misalignment or {"source": "stage mesh_misalignment_um"},
+        "iso6336_face_load_factor": iso_face_load_factor(
+            sm.mismatch_m, table.info["contact_stiffness_n_m"] / g.face_width_m, g.face_width_m, table.nominal_force_n
+        ),
+        "lead_crowning_m": {"driver": stage.driver.lead.crowning_m, "driven": stage.driven.lead.crowning_m},
+        "end_relief_m": {"driver": stage.driver.lead.end_relief_m, "driven": stage.driven.lead.end_relief_m},
+        "end_relief_length_m": {
+            "driver": stage.driver.lead.end_relief_length_m,
+            "driven": stage.driven.lead.end_relief_length_m,
+        },
+        "slice_positions_m": slice_axial_positions_m(g.face_width_m, stage.slices).tolist(),
+        "load_per_width_n_m": np.asarray(fl["load_per_width_n_m"]).tolist(),
+        "units": "m; load per unit face width in N/m along the transverse line of action",
+    }
 
 
 MAX_FRICTION_COEFFICIENT = 0.5  # the bound of lubricant.friction_coefficient
