@@ -8,7 +8,10 @@ A variant is a module that provides
 - `linearized_matrices(plant, mesh_stiffness_n_m=None)` -> (M, K, C), each (n, n) in SI units,
   at the operating point, each mesh at its table's largest stiffness or at `mesh_stiffness_n_m`
   (N/m, one per mesh);
-- `outputs(model)` -> ModelOutputs, its stored states in plant terms.
+- `outputs(model)` -> ModelOutputs, its stored states in plant terms;
+- optionally `stationary_matrices(plant, mesh_stiffness_n_m=None)` -> models.whirl's
+  StationaryLinearization: the linearization in the housing frame with the spinning parts'
+  gyroscopic matrix (the 3D kinds; models.kinds.Variant gives a kind without it G = 0).
 
 `ModelKind` holds a kind's static facts; `gearbox_mbs.models.kinds.variant` is the one place that
 reads `[model] kind` and `[housing] enabled` and hands out the variant.
