@@ -8,8 +8,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gearbox_mbs import analysis
 from gearbox_mbs.config import load_preset_data, to_toml
-from gearbox_mbs.transfer_path import change_db, is_amplitude, transfer_rows, wear_signature
+from gearbox_mbs.housing.frf import seat_force_name
+from gearbox_mbs.simulation import simulate
+from gearbox_mbs.transfer_path import (
+    MIN_CARRIER_OVER_FLOOR_DB,
+    change_db,
+    is_amplitude,
+    line_phasors,
+    path_contributions,
+    ser_gate,
+    transfer_rows,
+    wear_signature,
+)
 from studies import transfer_path
 
 
@@ -114,3 +126,86 @@ def test_case_config_puts_both_3d_kinds_on_the_housing(tmp_path):
         "rigid3d": ("rigid3d", True),
         "flexible": ("flexible", True),
     }
+
+
+def test_ser_gate_refuses_a_half_second_record_and_says_why():
+    # The same carrier and sideband at 0.5 s and 1.2 s: the short record's 2 Hz bins cannot
+    # hold 3.33 Hz sidebands apart from the carrier's skirt. Lines on the 1.2 s record's bins
+    # (200 Hz, 3.333 Hz = 4 bins, 15 Hz = 18 bins) over 1e-7 of noise, so that SER's 24 readings
+    # see no skirt: SER is the one sideband's 0.05 over the unit carrier (1e-3: the noise).
+    fs, fm, fr = 4000.0, 200.0, 10.0 / 3.0
+    rng = np.random.default_rng(2)
+    verdicts = {}
+    for seconds in (0.5, 1.2):
+        t = np.arange(int(seconds * fs)) / fs
+        x = np.sin(2 * np.pi * fm * t) + 0.05 * np.sin(2 * np.pi * (fm + fr) * t) + 1e-7 * rng.standard_normal(len(t))
+        freqs, amp = analysis.amplitude_spectrum(x, fs)
+        verdicts[seconds] = ser_gate(freqs, amp, len(x) / fs, fm, [fr, 15.0])
+    short, long = verdicts[0.5], verdicts[1.2]
+    assert not short["computed"] and math.isnan(short["ser"])
+    assert "shorter than 1.2 s" in short["reason"] and "3.33 Hz" in short["reason"]
+    assert long["computed"] and long["reason"] == ""
+    assert long["ser"] == pytest.approx(0.05, rel=1e-3)
+
+
+def test_ser_gate_refuses_a_carrier_in_the_noise():
+    # A carrier 20 dB over white noise: the 24 sideband readings would be the noise's.
+    fs, fm = 4000.0, 198.6
+    t = np.arange(int(1.5 * fs)) / fs
+    rng = np.random.default_rng(3)
+    x = 0.05 * np.sin(2 * np.pi * fm * t) + 0.1 * rng.standard_normal(len(t))
+    freqs, amp = analysis.amplitude_spectrum(x, fs)
+    verdict = ser_gate(freqs, amp, 1.5, fm, [3.37, 15.3])
+    assert not verdict["computed"] and "dB over the floor" in verdict["reason"]
+    assert verdict["carrier_over_floor_db"] < MIN_CARRIER_OVER_FLOOR_DB
+    assert verdict["floor_ser"] > 0.1  # what SER would have read off the noise alone
+
+
+def test_line_phasors_read_amplitude_and_phase_off_bin():
+    # Two lines off the bins (0.37 and 0.8 bin), 8 bins apart: the windowed transform at each
+    # line's own frequency returns A e^{i phi} within the other line's Hann leakage (-58 dB at 8
+    # bins, so 2e-3 of it), no scalloping.
+    fs, n = 2000.0, 2000
+    t = np.arange(n) / fs
+    x = 2.0 * np.cos(2 * np.pi * 100.37 * t + 0.4) + 0.5 * np.cos(2 * np.pi * 108.8 * t - 1.0) + 3.0
+    got = line_phasors(x, fs, [100.37, 108.8])
+    assert got == pytest.approx([2.0 * np.exp(0.4j), 0.5 * np.exp(-1.0j)], abs=2e-3)
+
+
+def test_path_contributions_share_and_synthesis():
+    # Two paths, one cancelling part of the other: shares 1.5 and -0.5 sum to 1.
+    frf = np.array([[2.0 + 0j, 1.0j]])
+    forces = np.array([[1.5, 1.0j]])  # contributions 3 and -1
+    c = path_contributions(frf, forces, np.array([2.0 + 0j]))
+    assert c["synthesised"] == pytest.approx([2.0])
+    assert c["share"][0] == pytest.approx([1.5, -0.5])
+    assert c["synthesis_error"] == pytest.approx([0.0])
+
+
+@pytest.mark.slow
+def test_housing_line_equals_seat_forces_times_frf(tmp_path):
+    # The housing is linear and driven by the seats' bearing forces alone, so each line of the
+    # accelerometer is the sum over the 18 seat force components of H(f) F(f). 0.1 s at 4 kHz
+    # on the coarse housing (8 modes). Measured: 1.4 % at 2fm1, 0.4 % at 3fm1, 0.08 % at fm2
+    # (tolerance 4 %: the sidebands 15 Hz away share the 20 Hz Hann main lobe and H varies
+    # over it). 1fm1 is left out: at this output rate its measured line (1.6e-3 m/s^2) is
+    # 2.5 times what H F gives, content near the stored 16 kHz rate folded onto it (at a 12 kHz
+    # output the two agree within 1.2 %; docs/checks.md, "Transfer paths of the housing").
+    from gearbox_mbs.config import parse_config
+
+    data = load_preset_data("wind_turbine_rig")
+    data["housing"] = {"enabled": True, "element_size_mm": 40.0, "modes": 8}
+    data["model"] = {"kind": "rigid3d"}
+    data["solver"]["settle_time_s"] = 0.005
+    config = parse_config(data)
+    result = simulate(config, duration_s=0.1, sample_rate_hz=4000.0)
+    s = result.summary
+    assert {seat_force_name(seat, a) for seat in ("input_front", "output_rear") for a in "xyz"} <= set(s["sensors"])
+    assert s["sensor_units"][seat_force_name("input_front", "y")] == "N"
+    lines, paths = transfer_path.line_paths(result)
+    by_line = {r["line"]: r for r in lines}
+    for label in ("2fm1", "3fm1", "1fm2"):
+        assert by_line[label]["synthesis_error"] < 0.04, by_line[label]
+    assert len(paths) == 18 * len(lines)
+    shares = [sum(p["share"] for p in paths if p["line"] == "2fm1")]
+    assert shares == pytest.approx([1.0])

@@ -15,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearbox_mbs.exudyn_import import exu
-from gearbox_mbs.housing.model import HousingSpec, reduced_housing
+from gearbox_mbs.housing.config import housing_spec
+from gearbox_mbs.housing.frf import seat_force_name
+from gearbox_mbs.housing.model import AXES, HousingSpec, accelerometer_matrix, reduced_housing
 from gearbox_mbs.housing.reduction import ReducedHousing
 from gearbox_mbs.models.housing_exudyn import (
     ExudynHousing,
@@ -29,6 +31,7 @@ from gearbox_mbs.models.rigid3d import (
     Rigid3dStates,
 )
 from gearbox_mbs.plant import bearing_springs
+from gearbox_mbs.topology import SHAFT_NAMES
 
 HOUSING_OUTPUTS = (
     ("q", exu.OutputVariableType.Coordinates),
@@ -60,6 +63,17 @@ class HousingParts:
     gear_seats: dict
     sensors: dict
     beam_seats: dict = dataclasses.field(default_factory=dict)
+
+
+def housing_of(config):
+    """(spec, reduced housing, accelerometer signal names, accelerometer matrix (s, n)) that the
+    housed build of `config` uses: every shaft's seats in both walls under rigid3d (shaft
+    bodies), the `[model] flexible_shafts` beams' under flexible (models.flexible_housing)."""
+    shafts = tuple(config.model.flexible_shafts) if config.model.kind == "flexible" else SHAFT_NAMES
+    spec = housing_spec(config.housing, config.stages, shafts)
+    reduced = _reduced(spec)
+    names, matrix = accelerometer_matrix(reduced, spec.accelerometers)
+    return spec, reduced, tuple(names), matrix
 
 
 def housing_states(model: Rigid3dGearbox):
@@ -122,11 +136,24 @@ def bearing_seat_loads(model: Rigid3dGearbox, states: Rigid3dStates, q, v):
     return loads
 
 
+def seat_force_signals(reduced: ReducedHousing, seat_loads):
+    """{seat_force_name: (n,) N}: the force each seat receives from its bearings along housing
+    x, y, z, from `seat_loads` (n, 6 s) (bearing_seat_loads). The bearings put no moment on
+    the seats (their moment springs act on the ground), so these are the housing's whole
+    input: the sources of its transfer paths (housing.frf)."""
+    return {
+        seat_force_name(seat, axis): seat_loads[:, 6 * k + a]
+        for k, seat in enumerate(reduced.seat_names)
+        for a, axis in enumerate(AXES)
+    }
+
+
 def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
-    """What the housing adds to a run: (signals {name: (n,) m/s^2}, stored energy (n,) J,
+    """What the housing adds to a run: (signals {name: (n,) m/s^2 or N}, stored energy (n,) J,
     dissipated power (n,) W).
 
-    The accelerometers read the reduced accelerations M^-1 (f - K q - C v) at the stored
+    Signals: the accelerometers (m/s^2), then the seat forces (seat_force_signals, N). The
+    accelerometers read the reduced accelerations M^-1 (f - K q - C v) at the stored
     states, f the bearings' loads (housing_accelerations), so they need no end-of-step
     evaluation of the solver. Stored: the housing's strain and kinetic energy, and the
     bearings' (and beam seats') spring energy measured on body minus seat instead of the body
@@ -134,8 +161,10 @@ def housing_outputs(model: Rigid3dGearbox, states: Rigid3dStates):
     ground); dissipated: the housing's modal damping and the same correction of the dampers."""
     parts = model.housing
     q, v, _ = housing_states(model)
-    a = housing_accelerations(parts.reduced, q, v, bearing_seat_loads(model, states, q, v))
+    loads = bearing_seat_loads(model, states, q, v)
+    a = housing_accelerations(parts.reduced, q, v, loads)
     signals = dict(zip(parts.signal_names, (a @ parts.accelerometers.T).T))
+    signals.update(seat_force_signals(parts.reduced, loads))
     strain, kinetic = housing_energy(parts.reduced, q, v)
     stored = strain + kinetic
     loss = housing_dissipation_power(parts.reduced, v)
