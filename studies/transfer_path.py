@@ -91,40 +91,43 @@ def case_config(config, model):
     return parse_config(data)
 
 
+def _stage1_shafts(result):
+    """{shaft number: Hz} of the shafts meshing in stage 1, at the run's mean speeds."""
+    topo = result.plant.topology
+    fr = result.summary["shaft_frequency_hz"]
+    return {k: fr[name] for k, name in enumerate(topo.shaft_names, start=1) if k in topo.stage_shafts[1]}
+
+
+def _stage1_sensors(result):
+    """{location: signal name}: the gear centre's stage-1 sensor and, with a housing, the
+    housing's."""
+    sensors = {"gear_centre": result.plant.topology.stage_sensor(1)}
+    housing = result.summary.get("stage_sensors", {}).get("stage1")
+    if housing and housing != sensors["gear_centre"]:
+        sensors["housing"] = housing
+    return sensors
+
+
 def signatures_of(result):
     """{location: wear_signature} of a run: the gear centre's and, with a housing, the
     housing's stage-1 sensor."""
     s = result.summary
-    topo = result.plant.topology
-    fr = s["shaft_frequency_hz"]
-    shafts = {k: fr[name] for k, name in enumerate(topo.shaft_names, start=1) if k in topo.stage_shafts[1]}
     fm1, fs = s["mesh_frequency_hz"]["stage1"], s["sample_rate_hz"]
-    sensors = {"gear_centre": topo.stage_sensor(1)}
-    housing = s.get("stage_sensors", {}).get("stage1")
-    if housing and housing != sensors["gear_centre"]:
-        sensors["housing"] = housing
-    return {loc: wear_signature(result.signals[name], fs, fm1, shafts) for loc, name in sensors.items()}
-
-
-def _stage1_shafts(result):
-    topo = result.plant.topology
-    fr = result.summary["shaft_frequency_hz"]
-    return {k: fr[name] for k, name in enumerate(topo.shaft_names, start=1) if k in topo.stage_shafts[1]}
+    shafts = _stage1_shafts(result)
+    return {loc: wear_signature(result.signals[name], fs, fm1, shafts) for loc, name in _stage1_sensors(result).items()}
 
 
 def ser_verdicts(result):
     """{location: ser_gate verdict} of a run at the gear centre and (housed) on the housing's
     stage-1 sensor."""
     s = result.summary
-    sensors = {"gear_centre": result.plant.topology.stage_sensor(1)}
-    if s.get("stage_sensors", {}).get("stage1", sensors["gear_centre"]) != sensors["gear_centre"]:
-        sensors["housing"] = s["stage_sensors"]["stage1"]
+    fs = s["sample_rate_hz"]
     rates = list(_stage1_shafts(result).values())
     out = {}
-    for location, name in sensors.items():
+    for location, name in _stage1_sensors(result).items():
         x = result.signals[name]
-        freqs, amp = amplitude_spectrum(x, s["sample_rate_hz"])
-        out[location] = ser_gate(freqs, amp, len(x) / s["sample_rate_hz"], s["mesh_frequency_hz"]["stage1"], rates)
+        freqs, amp = amplitude_spectrum(x, fs)
+        out[location] = ser_gate(freqs, amp, len(x) / fs, s["mesh_frequency_hz"]["stage1"], rates)
     return out
 
 
