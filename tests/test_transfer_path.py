@@ -2,6 +2,7 @@
 its refusals of bad input."""
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -79,6 +80,13 @@ def test_study_at_tiny_size_writes_table_figure_and_report(tmp_path):
     assert any(abs(float(r["transfer_db"])) > 1.0 for r in harmonics)
     report = (out / "TRANSFER_PATH.md").read_text()
     assert "housing_intermediate_front_acc_z_m_s2" in report and "gear2_acc_y_m_s2" in report
+    new = {"transfer_lines.csv", "transfer_paths.csv", "transfer_path.json", "transfer_frf.png"}
+    assert new <= set(_files(out))
+    # 8 ms records: SER is refused everywhere, with the reason written out.
+    gate = json.loads((out / "transfer_path.json").read_text())["ser_gate"]
+    assert gate and all(g["ser"] is None and "shorter than 1.2 s" in g["reason"] for g in gate)
+    lines = list(csv.DictReader((out / "transfer_lines.csv").open()))
+    assert {r["model"] for r in lines} == {"rigid3d"} and {r["severity"] for r in lines} == {"0", "0.2"}
 
 
 @pytest.mark.parametrize(
