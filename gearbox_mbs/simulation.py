@@ -280,6 +280,9 @@ def simulate(
     ss.solution.file.write = False
     # A variant may name a faster linear solver for its mass matrix (the housed gearbox does).
     ss.linearSolver.solverType = getattr(model, "linear_solver_type", ss.linearSolver.solverType)
+    # The mass matrix's sparsity pattern never changes during a run: analysed once, not at
+    # every stage (docs/model.md, "Cost of the housed variants").
+    ss.linearSolver.reuseAnalyzedPattern = ss.linearSolver.solverType == exu.LinearSolverType.EigenSparse
     # Exactly the storage period: Exudyn accumulates it, so any margin drifts the sample grid.
     ss.solution.sensors.writePeriod = 1.0 / (OVERSAMPLING * fs)
     ti.automaticStepSize = False

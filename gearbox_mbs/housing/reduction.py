@@ -207,3 +207,29 @@ def full_natural_frequencies_hz(linked: LinkedHousing, count):
     k, m = linked.stiffness.tocsc(), linked.mass.tocsc()
     w2 = sla.eigsh(k, k=count, M=m, sigma=0, which="LM", return_eigenvectors=False)
     return np.sort(np.sqrt(np.abs(w2))) / (2 * np.pi)
+
+
+def mass_decoupled(reduced: ReducedHousing) -> ReducedHousing:
+    """`reduced` in coordinates whose mass matrix is block diagonal: the seats' 6 s coordinates
+    unchanged, the modal amplitudes xi = eta + M_mb u_b (eta the fixed-interface modes', M_mb
+    (r, 6 s) their mass coupling to the seats), so that M = diag(M_bb - M_bm M_mb, I).
+
+    The same subspace of the linked model (the basis changes by S = [[I, 0], [-M_mb, I]],
+    M' = S^T M S, K' = S^T K S, C' = S^T C S): every motion and every frequency is the
+    reduced housing's. What it buys: the explicit solver factorizes the system mass matrix at
+    every stage (the shafts' rigid bodies make it configuration-dependent), and the housing's
+    block then costs the seats' (6 s)^3 instead of (6 s + r)^3 (docs/model.md, "Cost of the
+    housed variants")."""
+    b = reduced.interface_coordinates
+    n = reduced.mass.shape[0]
+    if n == b:
+        return reduced
+    s = np.eye(n)
+    s[b:, :b] = -np.linalg.solve(reduced.mass[b:, b:], reduced.mass[b:, :b])  # M_mm = I up to round-off
+    mass, stiffness, damping = (s.T @ x @ s for x in (reduced.mass, reduced.stiffness, reduced.damping))
+    # Zero but for round-off (M_mm of mass-normalised modes is I to 1e-15): structural zeros for
+    # the sparse solver.
+    mass[b:, :b] = mass[:b, b:] = 0.0
+    mass[b:, b:] = np.diag(np.diag(mass[b:, b:]))
+    mass, stiffness, damping = (0.5 * (x + x.T) for x in (mass, stiffness, damping))
+    return ReducedHousing(reduced.linked, mass, stiffness, damping, reduced.basis @ s, reduced.fixed_interface_hz)

@@ -66,12 +66,21 @@ def add_housing(mbs, reduced: ReducedHousing, name="housing", initial_coordinate
         ObjectGenericODE2(
             name=f"{name}_body",
             nodeNumbers=list(nodes),
-            massMatrix=np.ascontiguousarray(reduced.mass),
+            massMatrix=sparse_matrix(reduced.mass),
             stiffnessMatrix=np.ascontiguousarray(reduced.stiffness),
             dampingMatrix=np.ascontiguousarray(reduced.damping),
         )
     )
     return ExudynHousing(seat_nodes, seat_markers, modal, body, nodes)
+
+
+def sparse_matrix(matrix) -> exu.MatrixContainer:
+    """`matrix` (n, n) as an Exudyn MatrixContainer of its nonzero triplets: a solver with a
+    sparse system matrix copies only those at every stage."""
+    rows, cols = np.nonzero(matrix)
+    container = exu.MatrixContainer()
+    container.SetWithSparseMatrix(np.column_stack([rows, cols, matrix[rows, cols]]), *matrix.shape)
+    return container
 
 
 def static_deflection(reduced: ReducedHousing, seat_loads):

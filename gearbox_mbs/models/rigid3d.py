@@ -59,7 +59,7 @@ from gearbox_mbs.exudyn_import import (
 )
 from gearbox_mbs.models.base import ModelOutputs
 from gearbox_mbs.models.lumped import add_driver_and_load
-from gearbox_mbs.models.mesh_connector import connector_forces
+from gearbox_mbs.models.mesh_connector import COMPILED_MESHES, connector_forces
 from gearbox_mbs.models.rigid3d_coordinates import (
     GearFrame,
     adapted_force_function,
@@ -69,6 +69,7 @@ from gearbox_mbs.models.rigid3d_coordinates import (
     shaft_adapted_function,
     two_mesh_adapted_function,
 )
+from gearbox_mbs.models.rigid3d_coordinates_compiled import compiled_shaft_adapted_function
 from gearbox_mbs.plant import GearboxPlant, pitch_points, static_state
 from gearbox_mbs.topology import DRIVER, LOAD, N_DOF, dof
 
@@ -190,6 +191,33 @@ class Rigid3dGearbox:
             fy, fz, dfy, dfz = frame_tilt(node["q"][i], node["v"][i], self.gear_frames[i])
             tilt[:, 2 * i], tilt[:, 2 * i + 1], rate[:, 2 * i], rate[:, 2 * i + 1] = fy, fz, dfy, dfz
         return Rigid3dStates(t, plant["q"], plant["v"], node["q"], node["v"], tilt, rate)
+
+
+def python_mesh_user_function(forces):
+    """Exudyn's forceUserFunction around the Python adapter `forces(q, v)` (plain float lists)."""
+
+    def user_function(mbs, t, item_number, q, q_t):
+        # Exudyn passes numpy arrays while solving and lists while building Jacobians.
+        if type(q) is not list:
+            q, q_t = q.tolist(), q_t.tolist()
+        return forces(q, q_t)
+
+    return user_function
+
+
+def compiled_mesh_user_function(meshes, frames, body_slots, spin_slots, n_coordinates):
+    """Exudyn's forceUserFunction of the `meshes` over a 3D variant's nodes: the adapter and the
+    mesh closure in one numba call (rigid3d_coordinates_compiled: the Python adapter's forces
+    within 1e-12; arguments as compiled_shaft_adapted_function's)."""
+    forces = compiled_shaft_adapted_function(meshes, frames, body_slots, spin_slots, n_coordinates)
+
+    def user_function(mbs, t, item_number, q, q_t):
+        # Exudyn passes numpy arrays while solving and lists while building Jacobians.
+        if type(q) is list:
+            q, q_t = np.array(q, dtype=float), np.array(q_t, dtype=float)
+        return forces(q, q_t)
+
+    return user_function
 
 
 class Rigid3dBuilder:
@@ -326,25 +354,21 @@ class Rigid3dBuilder:
         if len(set(gears)) != len(gears):
             raise ValueError("add_meshes: each gear may be in one mesh only")
         frames = [self.gear_frames[g] for g in gears]
-        closure = connector_forces(meshes)
-        if any(f.stationary for f in frames):  # a reduced shaft's gears (models.reduced_shaft)
-            slots = [6 * k for k in range(len(frames))]
-            forces = shaft_adapted_function(closure, frames, slots, [j + 3 for j in slots], 6 * len(frames))
+        slots = [6 * k for k in range(len(frames))]
+        if COMPILED_MESHES:
+            user_function = compiled_mesh_user_function(meshes, frames, slots, [j + 3 for j in slots], 6 * len(frames))
         else:
-            forces = (two_mesh_adapted_function if len(frames) == 4 else adapted_force_function)(closure, frames)
-
-        def user_function(mbs, t, item_number, q, q_t):
-            # Exudyn passes numpy arrays while solving and lists while building Jacobians.
-            if type(q) is not list:
-                q, q_t = q.tolist(), q_t.tolist()
-            return forces(q, q_t)
-
-        n = 6 * len(gears)
+            closure = connector_forces(meshes)
+            if any(f.stationary for f in frames):  # a reduced shaft's gears (models.reduced_shaft)
+                forces = shaft_adapted_function(closure, frames, slots, [j + 3 for j in slots], 6 * len(frames))
+            else:
+                forces = (two_mesh_adapted_function if len(frames) == 4 else adapted_force_function)(closure, frames)
+            user_function = python_mesh_user_function(forces)
         self.mesh_object = self.mbs.AddObject(
             ObjectGenericODE2(
                 name="gear_meshes",
                 nodeNumbers=[self.gear_nodes[g] for g in gears],
-                massMatrix=exu.MatrixContainer(np.zeros((n, n))),
+                massMatrix=exu.MatrixContainer(),  # massless: no entries for the solver to add
                 forceUserFunction=user_function,
             )
         )

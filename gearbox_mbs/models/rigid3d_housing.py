@@ -16,7 +16,7 @@ import numpy as np
 
 from gearbox_mbs.exudyn_import import exu
 from gearbox_mbs.housing.model import HousingSpec, reduced_housing
-from gearbox_mbs.housing.reduction import ReducedHousing
+from gearbox_mbs.housing.reduction import ReducedHousing, mass_decoupled
 from gearbox_mbs.models.housing_exudyn import (
     ExudynHousing,
     housing_accelerations,
@@ -40,7 +40,7 @@ HOUSING_OUTPUTS = (
 @functools.lru_cache(maxsize=4)
 def _reduced(spec: HousingSpec) -> ReducedHousing:
     # The build and the step's linearization both need it; a sweep's cases share one spec.
-    return reduced_housing(spec)
+    return mass_decoupled(reduced_housing(spec))
 
 
 @dataclass(frozen=True)

@@ -48,8 +48,14 @@ from gearbox_mbs.exudyn_import import (
     exu,
 )
 from gearbox_mbs.models.base import ModelOutputs
-from gearbox_mbs.models.mesh_connector import connector_forces
-from gearbox_mbs.models.rigid3d import Rigid3dBuilder, gear_frames, support_with_meshes
+from gearbox_mbs.models.mesh_connector import COMPILED_MESHES, connector_forces
+from gearbox_mbs.models.rigid3d import (
+    Rigid3dBuilder,
+    compiled_mesh_user_function,
+    gear_frames,
+    python_mesh_user_function,
+    support_with_meshes,
+)
 from gearbox_mbs.models.rigid3d_coordinates import (
     GearFrame,
     mesh_point_coordinates,
@@ -439,21 +445,18 @@ class Rigid3dShaftsBuilder(Rigid3dBuilder):
         """The meshes as one ObjectGenericODE2 over the body and spin nodes: the lumped model's
         mesh closure behind shaft_adapted_function. Returns the object."""
         nodes, body_slots, spin_slots, n = mesh_layout(self.records)
-        forces = shaft_adapted_function(
-            connector_forces(self.lumped.meshes), self.gear_frames, body_slots, spin_slots, n
-        )
-
-        def user_function(mbs, t, item_number, q, q_t):
-            # Exudyn passes numpy arrays while solving and lists while building Jacobians.
-            if type(q) is not list:
-                q, q_t = q.tolist(), q_t.tolist()
-            return forces(q, q_t)
+        meshes, frames = self.lumped.meshes, self.gear_frames
+        if COMPILED_MESHES:
+            user_function = compiled_mesh_user_function(meshes, frames, body_slots, spin_slots, n)
+        else:
+            forces = shaft_adapted_function(connector_forces(meshes), frames, body_slots, spin_slots, n)
+            user_function = python_mesh_user_function(forces)
 
         self.mesh_object = self.mbs.AddObject(
             ObjectGenericODE2(
                 name="gear_meshes",
                 nodeNumbers=nodes,
-                massMatrix=exu.MatrixContainer(np.zeros((n, n))),
+                massMatrix=exu.MatrixContainer(),  # massless: no entries for the solver to add
                 forceUserFunction=user_function,
             )
         )
@@ -570,7 +573,7 @@ def _build(plant: GearboxPlant, output_period_s=None, meshes=True, housed=False,
     if parts is not None:
         model.housing = parts
         # The housing's dense block: Eigen's dense LU (models.rigid3d_housing, docs/exudyn_notes.md).
-        model.linear_solver_type = exu.LinearSolverType.EigenDense
+        model.linear_solver_type = exu.LinearSolverType.EigenSparse
     return model
 
 
