@@ -104,3 +104,48 @@ def test_seat_patch_too_small_refused():
     tiny = type(spec.seats[0])(spec.seats[0].name, spec.seats[0].point_m, 1e-4)
     with pytest.raises(ValueError, match=f"{tiny.name} ties"):
         reduced_housing(replace(spec, seats=(tiny, *spec.seats[1:])))
+
+
+def _synthetic_reduced(seats=2, modes=5, seed=3):
+    # A Craig-Bampton-shaped housing without a mesh: SPD mass with M_mm = I and a coupling
+    # M_mb, stiffness block-diagonal (K_bm = 0, Omega^2 on the modes), modal damping, and a
+    # random basis to the linked coordinates.
+    from types import SimpleNamespace
+
+    from gearbox_mbs.housing.reduction import ReducedHousing, modal_damping
+
+    rng = np.random.default_rng(seed)
+    b, n = 6 * seats, 6 * seats + modes
+    coupling = 0.3 * rng.standard_normal((modes, b))
+    m_bb = rng.standard_normal((b, b))
+    mass = np.block([[m_bb @ m_bb.T + b * np.eye(b) + coupling.T @ coupling, coupling.T], [coupling, np.eye(modes)]])
+    k_bb = rng.standard_normal((b, b))
+    stiffness = np.zeros((n, n))
+    stiffness[:b, :b] = 1e8 * (k_bb @ k_bb.T + b * np.eye(b))
+    stiffness[b:, b:] = np.diag(1e8 * (1.0 + np.arange(modes)))
+    linked = SimpleNamespace(seat_names=tuple(f"seat{k}" for k in range(seats)))
+    basis = rng.standard_normal((3 * n, n))
+    return ReducedHousing(linked, mass, stiffness, modal_damping(mass, stiffness, 0.02), basis, np.ones(modes))
+
+
+def test_mass_decoupled_housing_is_the_same_housing_with_a_block_diagonal_mass():
+    # The change of modal coordinates keeps the subspace: the same natural frequencies (1e-10:
+    # two dense eigensolves of matrices of condition ~1e3), the same physical motion for the same
+    # seat motion and modal state (basis' q' = basis S q'), the seats' coordinates untouched, and
+    # a mass matrix whose seat-mode blocks are exact zeros (what the sparse solver exploits).
+    from gearbox_mbs.housing.reduction import mass_decoupled
+
+    reduced = _synthetic_reduced()
+    decoupled = mass_decoupled(reduced)
+    b = reduced.interface_coordinates
+    assert np.all(decoupled.mass[b:, :b] == 0.0) and np.all(decoupled.mass[:b, b:] == 0.0)
+    assert np.array_equal(decoupled.mass[b:, b:], np.diag(np.diag(decoupled.mass[b:, b:])))
+    before = natural_frequencies_hz(reduced.mass, reduced.stiffness)
+    assert natural_frequencies_hz(decoupled.mass, decoupled.stiffness) == pytest.approx(before, rel=1e-10)
+    s = np.linalg.solve(reduced.basis.T @ reduced.basis, reduced.basis.T @ decoupled.basis)
+    assert np.allclose(s[:b], np.eye(b, s.shape[1]), atol=1e-10)  # seat coordinates unchanged
+    q = np.random.default_rng(4).standard_normal(reduced.mass.shape[0])
+    energy = 0.5 * q @ decoupled.stiffness @ q
+    assert energy == pytest.approx(0.5 * (s @ q) @ reduced.stiffness @ (s @ q), rel=1e-12)
+    assert 0.5 * q @ decoupled.mass @ q == pytest.approx(0.5 * (s @ q) @ reduced.mass @ (s @ q), rel=1e-12)
+    assert q @ decoupled.damping @ q == pytest.approx((s @ q) @ reduced.damping @ (s @ q), rel=1e-10)

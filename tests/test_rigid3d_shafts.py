@@ -229,3 +229,33 @@ def test_the_lumped_model_is_the_limit_of_massless_rigid_shafts_with_gears_on_th
     for label in ("2fm1", "3fm1", "1fm2", "2fm2", "3fm2"):
         assert peaks_r[label] == pytest.approx(peaks_l[label], rel=0.015), label
     assert peaks_r["1fm1"] == pytest.approx(peaks_l["1fm1"], rel=0.10)
+
+
+def test_compiled_adapter_equals_the_python_one(plant):
+    # The numba hot path (adapter and mesh closure in one call) against the Python reference
+    # (shaft_adapted_function around connector_forces) at states about the loaded static one,
+    # meshes in contact: gear 2 on a spin coordinate of its own (the intermediate body's second
+    # gear), gear 3 on a stationary frame (a reduced shaft's node), face offsets on all, so every
+    # term is in play. 1e-12 of the largest force: the compiled closure's own bound against the
+    # Python one (user_forces/mesh_force_compiled.py), the map adds rounding only.
+    from gearbox_mbs.models.mesh_connector import connector_forces
+    from gearbox_mbs.models.rigid3d import gear_frames, node_coordinates
+    from gearbox_mbs.models.rigid3d_coordinates_compiled import compiled_shaft_adapted_function
+
+    frames = [f._replace(axial_offset_m=0.01 * (g + 1)) for g, f in enumerate(gear_frames(plant))]
+    frames[3] = frames[3]._replace(stationary=True)
+    body_slots, spin_slots, n = [0, 6, 6, 12], [3, 9, 18, 15], 19
+    static, speeds = np.zeros(n), np.zeros(n)
+    for g, (j, k) in enumerate(zip(body_slots, spin_slots)):
+        sign = frames[g].spin_sign
+        static[j : j + 4] = node_coordinates(plant.initial_positions, g, sign)[:4]
+        speeds[j : j + 4] = node_coordinates(plant.speeds_rad_s, g, sign)[:4]
+        static[k], speeds[k] = static[j + 3], speeds[j + 3]
+    python = shaft_adapted_function(connector_forces(plant.meshes), frames, body_slots, spin_slots, n)
+    compiled = compiled_shaft_adapted_function(plant.meshes, frames, body_slots, spin_slots, n)
+    for _ in range(20):
+        q = static + RNG.standard_normal(n) * 1e-6
+        v = speeds + RNG.standard_normal(n) * 1e-2
+        expected = np.array(python(q.tolist(), v.tolist()))
+        assert np.max(np.abs(expected)) > 1e3  # in contact: the comparison is not of zeros
+        assert np.allclose(compiled(q, v), expected, rtol=0.0, atol=1e-12 * np.max(np.abs(expected)))
