@@ -649,7 +649,13 @@ def build_flexible_gearbox(
             )
     model = b.finish(output_period_s)
     fields = {f.name: getattr(model, f.name) for f in dataclasses.fields(Rigid3dGearbox) if f.name != "kind"}
-    return FlexibleGearbox(**fields, beams=beams, acceleration_sensors=accelerations)
+    out = FlexibleGearbox(**fields, beams=beams, acceleration_sensors=accelerations)
+    if plant.config.model.shaft_model == "reduced":
+        # A reduced shaft's dense block and a few rigid gears (38 coordinates on the default
+        # preset): Eigen's dense LU beats the sparse one, 1.45x (docs/exudyn_notes.md, "Cost of the
+        # housed variants"); a beam's band stays with the kind's sparse solver.
+        out.linear_solver_type = exu.LinearSolverType.EigenDense
+    return out
 
 
 def stored_accelerations(model: FlexibleGearbox) -> np.ndarray:

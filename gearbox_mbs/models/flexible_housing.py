@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 from gearbox_mbs.config import GearboxConfig
-from gearbox_mbs.exudyn_import import SensorNode
+from gearbox_mbs.exudyn_import import SensorNode, exu
 from gearbox_mbs.housing.config import housing_spec, stage_sensors
 from gearbox_mbs.housing.model import HousingSpec, accelerometer_matrix
 from gearbox_mbs.models.flexible import (
@@ -120,6 +120,9 @@ def build_housed_flexible_gearbox(
         made.get("sensors", {}),
         beam_seats,
     )
+    # The mass-decoupled housing's seat block and modal diagonal: the sparse LU refactorizes
+    # only the dense blocks (docs/model.md, "Cost of the housed variants").
+    model.linear_solver_type = exu.LinearSolverType.EigenSparse
     return model
 
 

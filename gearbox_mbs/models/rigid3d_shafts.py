@@ -572,7 +572,8 @@ def _build(plant: GearboxPlant, output_period_s=None, meshes=True, housed=False,
     model = b.finish(output_period_s, start)
     if parts is not None:
         model.housing = parts
-        # The housing's dense block: Eigen's dense LU (models.rigid3d_housing, docs/exudyn_notes.md).
+        # The mass-decoupled housing's blocks, the seats' and the modes' identity: a sparse LU
+        # refactorizes only the seats' block densely (docs/exudyn_notes.md, "Cost of the housed variants").
         model.linear_solver_type = exu.LinearSolverType.EigenSparse
     return model
 
