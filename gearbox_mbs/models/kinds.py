@@ -33,8 +33,8 @@ KINDS = {
         housed_module="gearbox_mbs.models.rigid3d_shafts_housing",
         end_of_step_accelerations=True,
         accuracy_all_modes=False,
-        cost_per_step=6.5,
-        cost_per_simulated_s=6.5,
+        cost_per_step=2.6,
+        cost_per_simulated_s=1.7,
     ),
     # A reduced shaft by default (a beam's element modes, 60-700 kHz, would set the RK4 limit);
     # the accuracy bound applies to the modes the stored states resolve (docs/model.md, "The
@@ -46,8 +46,8 @@ KINDS = {
         end_of_step_accelerations=True,
         accuracy_all_modes=False,
         sparse_mass_matrix=True,
-        cost_per_step=14.0,
-        cost_per_simulated_s=29.0,
+        cost_per_step=3.9,
+        cost_per_simulated_s=5.2,
     ),
 }
 
