@@ -18,7 +18,7 @@ from gearbox_mbs.exudyn_import import exu
 from gearbox_mbs.housing.config import housing_spec
 from gearbox_mbs.housing.frf import seat_force_name
 from gearbox_mbs.housing.model import AXES, HousingSpec, accelerometer_matrix, reduced_housing
-from gearbox_mbs.housing.reduction import ReducedHousing
+from gearbox_mbs.housing.reduction import ReducedHousing, mass_decoupled
 from gearbox_mbs.models.housing_exudyn import (
     ExudynHousing,
     housing_accelerations,
@@ -43,7 +43,7 @@ HOUSING_OUTPUTS = (
 @functools.lru_cache(maxsize=4)
 def _reduced(spec: HousingSpec) -> ReducedHousing:
     # The build and the step's linearization both need it; a sweep's cases share one spec.
-    return reduced_housing(spec)
+    return mass_decoupled(reduced_housing(spec))
 
 
 @dataclass(frozen=True)
