@@ -277,7 +277,7 @@ def simulate(
     # afterwards from the stored states (output_accelerations), not once every step.
     ti.explicit.computeEndOfStepAccelerations = kind.end_of_step_accelerations
     if kind.sparse_mass_matrix:
-        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     ss.solution.file.write = False
     # A variant may name a faster linear solver for its mass matrix (the housed gearbox does).
     ss.linearSolver.solverType = getattr(model, "linear_solver_type", ss.linearSolver.solverType)
