@@ -81,10 +81,13 @@ def test_case_cost_ranks_longer_runs_and_smaller_steps_before_severity():
     assert cost(**{"wear.severity": 0.2}) > cost(**{"wear.severity": 0.1})
     fine = cost(**{"solver.time_step_s": 5e-6, "solver.duration_s": 1.0})
     assert fine > cost(**{"solver.time_step_s": 1e-5, "solver.duration_s": 1.5})
-    # rigid3d costs 6.5x lumped per simulated second (README, Speed): 1.2 s simulated with the
-    # settling rank above 6.6 s of lumped and below 9.2 s.
+    # rigid3d costs 1.7x lumped per simulated second (README, "Cost of each variant, one table"):
+    # 1.2 s simulated with the settling rank above 1.8 s of lumped and below 2.2 s; flexible,
+    # 5.2x, above rigid3d's 2.04 s and below 6.6 s.
     rigid = cost(**{"model.kind": "rigid3d", "solver.duration_s": 1.0})
-    assert cost(**{"solver.duration_s": 6.4}) < rigid < cost(**{"solver.duration_s": 9.0})
+    assert cost(**{"solver.duration_s": 1.6}) < rigid < cost(**{"solver.duration_s": 2.0})
+    flexible = cost(**{"model.kind": "flexible", "solver.duration_s": 1.0})
+    assert rigid < flexible < cost(**{"solver.duration_s": 6.4})
 
 
 def test_longest_first_keeps_the_given_order_of_equal_costs():
