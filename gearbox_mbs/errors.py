@@ -26,3 +26,9 @@ class SimulationFailed(RuntimeError):
 class ImpactStepWarning(UserWarning):
     """A run whose teeth separated or struck the back flanks at a step coarser than tooth
     impacts need (gearbox_mbs.simulation.impact_step_check); the command line prints it."""
+
+
+class AliasWarning(UserWarning):
+    """A run whose stored states are sampled too slowly for some of its modes: their content
+    folds into the output band, where the decimation filter cannot remove it
+    (gearbox_mbs.simulation.folded_modes); the command line prints it."""

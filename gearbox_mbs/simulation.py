@@ -15,7 +15,7 @@ import numpy as np
 
 from gearbox_mbs import analysis, input_drive  # noqa: E402
 from gearbox_mbs.config import GearboxConfig, check_record_length, require_dynamics  # noqa: E402
-from gearbox_mbs.errors import ConfigError, ImpactStepWarning, SimulationFailed  # noqa: E402
+from gearbox_mbs.errors import AliasWarning, ConfigError, ImpactStepWarning, SimulationFailed  # noqa: E402
 from gearbox_mbs.exudyn_import import exu  # noqa: E402
 from gearbox_mbs.mesh_setup import contact_temperatures_c, face_load_summary  # noqa: E402
 from gearbox_mbs.models.base import ModelOutputs  # noqa: E402
@@ -322,6 +322,7 @@ def simulate(
     else:
         result = _partial_result(model.plant, out, wall, window[0])
     result.summary["time_step_s"] = h
+    result.summary["aliasing"] = alias_check(freqs, fs)
     if watch.failure is None:
         result.summary["impact_step"] = impact_step_check(result.summary["contact"], h, omega_max)
     result.summary["operating"] = operating_summary(config, plant.drive)
@@ -339,6 +340,58 @@ def simulate(
 # acceleration error, 0.37 gives 3.8 % / 11 % and 90 %. Each contact onset is a kink in the
 # force the fixed step does not locate, so the step must be small against the impact itself.
 IMPACT_H_OMEGA = 0.2
+
+
+def folded_modes(frequencies_hz, sample_rate_hz, oversampling=OVERSAMPLING) -> list:
+    """The modes whose content folds into the output band: [(mode Hz, alias Hz)] for each
+    frequency of `frequencies_hz` (n,) Hz above the stored states' Nyquist frequency
+    (0.5 oversampling fs) whose alias |f - k oversampling fs| (k the nearest whole multiple)
+    lies below the output band's edge 0.5 fs, `sample_rate_hz` fs the output rate (Hz).
+
+    The states are sampled, not averaged, at oversampling fs: a mode above that Nyquist frequency
+    shows in them at its alias, and the decimation to fs removes only what lands above 0.5 fs.
+    So the rule that stiff modes "fold above the band" holds for modes below
+    (oversampling - 0.5) fs only (docs/model.md, "Output sampling and aliasing")."""
+    stored = oversampling * sample_rate_hz
+    out = []
+    for f in np.asarray(frequencies_hz, dtype=float).ravel():
+        if f <= 0.5 * stored:
+            continue
+        alias = abs(f - round(f / stored) * stored)
+        if alias < 0.5 * sample_rate_hz:
+            out.append((float(f), float(alias)))
+    return sorted(set(out))
+
+
+def alias_check(frequencies_hz, sample_rate_hz) -> dict:
+    """summary.json `aliasing`: {stored_rate_hz, folded_modes: [{mode_hz, alias_hz}],
+    clear_sample_rate_hz}; `clear_sample_rate_hz` (Hz) is the lowest output rate at which no
+    mode of `frequencies_hz` (n,) Hz folds into the band (every mode below
+    (OVERSAMPLING - 0.5) fs). Warns (AliasWarning) when a mode folds at `sample_rate_hz` (Hz)."""
+    folds = folded_modes(frequencies_hz, sample_rate_hz)
+    clear = float(sample_rate_hz)
+    if folds:
+        # Every mode below (OVERSAMPLING - 0.5) fs folds above the band: a rate that surely
+        # clears them all; a lower one may, in the gaps between the modes' aliases.
+        top = math.ceil(float(np.max(frequencies_hz)) / (OVERSAMPLING - 0.5) / 100.0) * 100.0
+        steps = np.arange(math.ceil(sample_rate_hz / 100.0) * 100.0, top, 100.0)
+        clear = next((float(r) for r in steps if not folded_modes(frequencies_hz, r)), top)
+    if folds:
+        listed = ", ".join(f"{f:.0f} Hz to {a:.0f} Hz" for f, a in folds[:4]) + (" ..." if len(folds) > 4 else "")
+        warnings.warn(
+            AliasWarning(
+                f"states stored at {OVERSAMPLING * sample_rate_hz:g} Hz: {len(folds)} mode(s) fold into the "
+                f"{0.5 * sample_rate_hz:g} Hz output band ({listed}), which the decimation cannot remove; "
+                f"rerun with --sample-rate {clear:g} (the lowest rate on a 100 Hz grid from this one at which "
+                "none folds)"
+            ),
+            stacklevel=2,
+        )
+    return {
+        "stored_rate_hz": OVERSAMPLING * sample_rate_hz,
+        "folded_modes": [{"mode_hz": f, "alias_hz": a} for f, a in folds],
+        "clear_sample_rate_hz": clear,
+    }
 
 
 def impact_step_check(contact: dict, time_step_s, omega_max_rad_s) -> dict:
