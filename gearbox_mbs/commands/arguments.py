@@ -78,6 +78,20 @@ def config_args(p):
     p.add_argument("--preset", help=f"built-in preset: {', '.join(preset_names())} (default {DEFAULT_PRESET})")
 
 
+def output_args(p, folder: str, what: str, earlier: str, json_help: str | None = None):
+    """--out (default `folder`, described as `what`, reusable when it is `earlier` of this
+    program), then --json (when `json_help` says what it prints) and --quiet: the flags every
+    command that writes a folder shares."""
+    p.add_argument(
+        "--out",
+        default=folder,
+        help=f"{what} (default {folder}): new, empty, or {earlier} of this program",
+    )
+    if json_help is not None:
+        p.add_argument("--json", action="store_true", help=json_help)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
 def config_default(section: str, key: str, unit: str) -> str:
     """'[section] key (default: the config's; V unit in the default preset)': the help of a flag
     that replaces a config key, its default read from the preset so that the help cannot drift."""

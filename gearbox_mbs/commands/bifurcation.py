@@ -22,6 +22,7 @@ from gearbox_mbs.commands.arguments import (
     model_args,
     model_override,
     number,
+    output_args,
     sample_rate_arg,
     wear_args,
 )
@@ -123,13 +124,7 @@ def add_parser(sub):
     wear_args(p)
     sample_rate_arg(p)
     p.add_argument("--resume", action="store_true", help="continue the chains from the step records in --out")
-    p.add_argument(
-        "--out",
-        default="runs/bifurcation",
-        help="bifurcation folder (default runs/bifurcation): new, empty, or an earlier one of this program",
-    )
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    output_args(p, "runs/bifurcation", "bifurcation folder", "an earlier one", json_help="print the summary as JSON")
 
 
 def bifurcation_overrides(args):

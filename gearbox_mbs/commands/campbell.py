@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import math
 
-from gearbox_mbs.commands.arguments import checked_model_kind, config_args, model_args, model_override, wear_args
+from gearbox_mbs.commands.arguments import (
+    checked_model_kind,
+    config_args,
+    model_args,
+    model_override,
+    output_args,
+    wear_args,
+)
 from gearbox_mbs.config import load_config
 from gearbox_mbs.results.dirs import locked_output
 
@@ -22,13 +29,13 @@ def add_parser(sub):
     )
     model_args(p)
     wear_args(p)
-    p.add_argument(
-        "--out",
-        default="runs/campbell",
-        help="output folder (default runs/campbell): new, empty, or an earlier campbell folder of this program",
+    output_args(
+        p,
+        "runs/campbell",
+        "output folder",
+        "an earlier campbell folder",
+        json_help="print the summary (speeds, natural frequencies) as JSON",
     )
-    p.add_argument("--json", action="store_true", help="print the summary (speeds, natural frequencies) as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def run(args) -> int:

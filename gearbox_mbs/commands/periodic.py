@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from gearbox_mbs.commands.arguments import config_args, wear_args
+from gearbox_mbs.commands.arguments import config_args, output_args, wear_args
 from gearbox_mbs.jobs.periodic import MAX_POINTS, run_periodic
 from gearbox_mbs.results.files import json_text
 
@@ -21,13 +21,13 @@ def add_parser(sub):
         f"(0 < STEP <= |STOP - START|, at most {MAX_POINTS} steps); the continuation passes folds",
     )
     wear_args(p)
-    p.add_argument(
-        "--out",
-        default="runs/periodic",
-        help="output folder (default runs/periodic): new, empty, or an earlier periodic folder of this program",
+    output_args(
+        p,
+        "runs/periodic",
+        "output folder",
+        "an earlier periodic folder",
+        json_help="print the summary (points, folds, period doublings) as JSON",
     )
-    p.add_argument("--json", action="store_true", help="print the summary (points, folds, period doublings) as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def run(args) -> int:

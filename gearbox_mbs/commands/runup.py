@@ -11,6 +11,7 @@ from gearbox_mbs.commands.arguments import (
     model_args,
     model_override,
     number,
+    output_args,
     sample_rate_arg,
     time_step_arg,
     wear_args,
@@ -57,13 +58,13 @@ def add_parser(sub):
     wear_args(p)
     sample_rate_arg(p)
     time_step_arg(p)
-    p.add_argument(
-        "--out",
-        default="runs/runup",
-        help="output folder (default runs/runup): new, empty, or an earlier runup folder of this program",
+    output_args(
+        p,
+        "runs/runup",
+        "output folder",
+        "an earlier runup folder",
+        json_help="print the summary (with the resonance peaks) as JSON",
     )
-    p.add_argument("--json", action="store_true", help="print the summary (with the resonance peaks) as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def runup_overrides(args, base) -> dict:

@@ -10,6 +10,7 @@ from gearbox_mbs.commands.arguments import (
     config_default,
     duration,
     model_args,
+    output_args,
     sample_rate_arg,
     time_step_arg,
     wear_args,
@@ -34,12 +35,7 @@ def add_parser(sub):
     )
     sample_rate_arg(p)
     time_step_arg(p)
-    p.add_argument(
-        "--out",
-        default="runs/simulate",
-        help="run directory (default runs/simulate): new, empty, or an earlier run of this program",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    output_args(p, "runs/simulate", "run directory", "an earlier run")
 
 
 def run_overrides(args):

@@ -9,6 +9,7 @@ from gearbox_mbs.commands.arguments import (
     duration,
     model_args,
     number,
+    output_args,
     severity_list,
 )
 from gearbox_mbs.config import MAX_DURATION_S, SWEEP_DURATION_S, SWEEP_SEVERITIES
@@ -67,12 +68,7 @@ def add_parser(sub):
         action="store_true",
         help="run every case again, even over an unfinished sweep of the same settings in --out",
     )
-    p.add_argument(
-        "--out",
-        default="runs/sweep",
-        help="sweep directory (default runs/sweep): new, empty, or an earlier sweep of this program",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    output_args(p, "runs/sweep", "sweep directory", "an earlier sweep")
 
 
 def run(args) -> int:

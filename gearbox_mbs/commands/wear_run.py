@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from gearbox_mbs.commands.arguments import config_args, number
+from gearbox_mbs.commands.arguments import config_args, number, output_args
 
 
 def add_parser(sub):
@@ -29,13 +29,13 @@ def add_parser(sub):
         default=1,
         help="random seeds of the tooth-to-tooth scatter, from wear.seed on (default 1)",
     )
-    p.add_argument(
-        "--out",
-        default="runs/wear_run",
-        help="output folder (default runs/wear_run): new, empty, or an earlier wear_run folder of this program",
+    output_args(
+        p,
+        "runs/wear_run",
+        "output folder",
+        "an earlier wear_run folder",
+        json_help="print rul.json instead of the summary line",
     )
-    p.add_argument("--json", action="store_true", help="print rul.json instead of the summary line")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def run(args) -> int:
