@@ -20,7 +20,7 @@ from gearbox_mbs.config import GearboxConfig, load_config, require_dynamics, to_
 from gearbox_mbs.errors import ConfigError, SimulationFailed
 from gearbox_mbs.gearbox_orbits import SHAFT, GearboxOrbits
 from gearbox_mbs.jobs.bifurcation import slowest_decay_rate_1_s, step_config, synchronous_speed_for
-from gearbox_mbs.models.kinds import variant
+from gearbox_mbs.models.kinds import KINDS, variant
 from gearbox_mbs.plant import gearbox_plant
 from gearbox_mbs.results.dirs import commit_dir, locked_output, make_temp_dir
 from gearbox_mbs.results.files import csv_text, write_json
@@ -201,10 +201,11 @@ def run_periodic(*, config=None, preset=None, overrides=None, speeds_rpm="", out
     require_dynamics(base, "periodic")
     start, stop, step = speed_range(speeds_rpm)
     chosen = variant(base)
-    if chosen.kind.name != "lumped" or chosen.housed:
+    if not chosen.kind.has_reference_model or chosen.housed:
+        allowed = ", ".join(name for name, kind in KINDS.items() if kind.has_reference_model)
         raise ConfigError(
             f"model.kind = {chosen.kind.name!r}{' with [housing] enabled' if chosen.housed else ''}: periodic "
-            "shoots the 18-DoF reference of the lumped model; allowed lumped without housing"
+            f"shoots the independent 18-DoF reference model of its kind; allowed {allowed} without housing"
         )
     if base.operating.mode != "constant":
         raise ConfigError(
