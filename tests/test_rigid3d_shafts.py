@@ -182,15 +182,25 @@ def test_static_tilts_are_the_shafts_rotation_and_the_seats_deflections(plant):
         assert abs(fz) > 0
 
 
+LIMIT_SAMPLE_RATE_HZ = 25000.0
+
+
 def _limit_overrides(plant, kind):
     # Massless shafts (1 mm diameter), the intermediate shaft's gears on their own seats and
     # 2.08 m apart (its tilt couples their translations through J_d / spacing^2: 5e-4 kg here,
     # 0.3 kg at the preset's 79 mm, as much as gear2's mass), axial bearings 100 x stiffer (one
     # axial coordinate per shaft body, one per gear in the lumped model) and the single-gear
     # shafts' tilts 100 x stiffer: the limit in which the bodies are the lumped gears.
+    # Those stiff tilts put rigid3d-only modes at 25-75 kHz (42.03 and 42.05 kHz among them).
+    # At the 10 kHz default the states are stored at 40 kHz, and rigid3d's gear2 acceleration
+    # line at 40.21 kHz (1.3e-4 m/s^2, 1.0e-5 in lumped) folds to 214 Hz = fm1 + fr2, 0.77 of
+    # the 0.05 s record's 20 Hz bins from 1fm1 (1.2e-3 m/s^2): the 1fm1 peak read 6.8 % off.
+    # Stored at 1.6 MHz the fm1 + fr2 line is the lumped one (3.0e-6 m/s^2 in both) and 1fm1
+    # 0.09 % off. At 25 kHz (stored at 100 kHz) no mode of either kind folds into the band.
     over = {
         "model.kind": kind,
         "solver.settle_time_s": 0.05,
+        "solver.sample_rate_hz": LIMIT_SAMPLE_RATE_HZ,
         "shaft.intermediate.length_mm": 2500.0,
         "shaft.intermediate.gear_positions_mm": [85.0, 2164.0],
         "shaft.intermediate.bearing_positions_mm": [85.0, 2164.0],
@@ -207,12 +217,10 @@ def _limit_overrides(plant, kind):
 
 @pytest.mark.slow
 def test_the_lumped_model_is_the_limit_of_massless_rigid_shafts_with_gears_on_their_seats(plant):
-    # One step for both, 2.5e-6 s (the 1fm1 acceleration line is 3 % of 3fm1 and 6 % off its
-    # converged value at the lumped default step). Measured: TE 4e-5 and 3e-5 RMS apart, the
-    # 2-3 fm1 and 1-3 fm2 lines within 0.9 % (1.05 % on 2fm2 with issue 19's stiffer stage-1
-    # mesh, hence 1.5 %), the small 1fm1 line 2.9 % (what remains of the tilt coupling and the
-    # bodies' gyroscopic terms; 6.8 % with the stiffer mesh and the hub springs of issue 19, a
-    # growth not yet explained, hence 10 %).
+    # One step for both, 2.5e-6 s (the 1fm1 acceleration line is 5 % of 3fm1 and 6 % off its
+    # converged value at the lumped default step), output at LIMIT_SAMPLE_RATE_HZ (why there:
+    # _limit_overrides). Measured: TE 4.0e-5 and 3.2e-5 RMS apart; lines off lumped by 0.16 %
+    # (1fm1), 0.04 %, 0.59 % (2-3 fm1), 0.78 %, 1.05 %, 0.44 % (1-3 fm2), hence 1.5 % for all.
     runs = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -221,14 +229,15 @@ def test_the_lumped_model_is_the_limit_of_massless_rigid_shafts_with_gears_on_th
                 load_config(overrides=_limit_overrides(plant, kind)), duration_s=0.05, time_step_s=2.5e-6
             )
     lumped, rigid = runs["lumped"], runs["rigid3d"]
+    for run in (lumped, rigid):
+        assert run.summary["aliasing"]["folded_modes"] == []
     for stage in (1, 2):
         te_l, te_r = lumped.signals[f"stage{stage}_te_m"], rigid.signals[f"stage{stage}_te_m"]
         assert np.sqrt(np.mean((te_r - te_l) ** 2)) < 1e-3 * np.sqrt(np.mean(te_l**2))
     peaks_l = {p["label"]: p["amplitude"] for p in lumped.summary["spectrum_peaks"]}
     peaks_r = {p["label"]: p["amplitude"] for p in rigid.summary["spectrum_peaks"]}
-    for label in ("2fm1", "3fm1", "1fm2", "2fm2", "3fm2"):
+    for label in ("1fm1", "2fm1", "3fm1", "1fm2", "2fm2", "3fm2"):
         assert peaks_r[label] == pytest.approx(peaks_l[label], rel=0.015), label
-    assert peaks_r["1fm1"] == pytest.approx(peaks_l["1fm1"], rel=0.10)
 
 
 def test_compiled_adapter_equals_the_python_one(plant):
