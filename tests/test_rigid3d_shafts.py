@@ -193,10 +193,11 @@ def _limit_overrides(plant, kind):
     # shafts' tilts 100 x stiffer: the limit in which the bodies are the lumped gears.
     # Those stiff tilts put rigid3d-only modes at 25-75 kHz (42.03 and 42.05 kHz among them).
     # At the 10 kHz default the states are stored at 40 kHz, and rigid3d's gear2 acceleration
-    # line at 40.21 kHz (1.3e-4 m/s^2, 1.0e-5 in lumped) folds to 214 Hz = fm1 + fr2, 0.77 of
+    # line at 40.21 kHz (1.4e-4 m/s^2, 1.3e-5 in lumped) folds to 214 Hz = fm1 + fr2, 0.77 of
     # the 0.05 s record's 20 Hz bins from 1fm1 (1.2e-3 m/s^2): the 1fm1 peak read 6.8 % off.
-    # Stored at 1.6 MHz the fm1 + fr2 line is the lumped one (3.0e-6 m/s^2 in both) and 1fm1
-    # 0.09 % off. At 25 kHz (stored at 100 kHz) no mode of either kind folds into the band.
+    # Stored at 1.6 MHz the fm1 + fr2 line is the lumped one (5.5e-6, 5.7e-6 m/s^2) and 1fm1
+    # 0.15 % off. At 25 kHz (stored at 100 kHz) no mode of either kind folds into the band
+    # (docs/checks.md, "The rigid3d limit's 1fm1 line"; bench/bench_rigid3d_limit_aliasing.py).
     over = {
         "model.kind": kind,
         "solver.settle_time_s": 0.05,
