@@ -45,8 +45,11 @@ def test_the_softening_jump_folds_and_its_unstable_branch():
     # From Omega = 0.55 upwards on the low (in-contact) branch: the branch turns back at a fold
     # (the up-sweep's jump), runs unstable to a second fold at a lower Omega (the down-sweep's
     # jump), then stable again on the separating branch. Measured: folds at 0.7480 and 0.4509.
+    # Continued to 0.76, just past the upper fold (the branch's last point is at 0.81): the
+    # points are those of a run to 0.9 up to there (the stop only ends the loop); the two
+    # points beyond, which no assertion reads, took 7 of its 45 s (measured, loaded machine).
     points, bifurcations, error = shooting.continue_orbits(
-        OSC.periodicity, _linear_start(0.55), 0.55, 0.9, 0.05, scale=np.ones(2), lam_scale=1.0, max_points=120
+        OSC.periodicity, _linear_start(0.55), 0.55, 0.76, 0.05, scale=np.ones(2), lam_scale=1.0, max_points=120
     )
     assert error is None
     folds = sorted(b.lam for b in bifurcations if b.kind == "fold")
@@ -62,14 +65,16 @@ def test_the_softening_jump_folds_and_its_unstable_branch():
     assert middle and all(not p.stable for p in middle)
     assert all(shooting.multiplier_counts(p.multipliers)[0] == 1 for p in middle)
 
-    # Brute force (150 forcing periods per step, from the previous step's state): the up sweep
-    # jumps between the steps that bracket the upper fold, the down sweep at the lower one; the
-    # settled states, corrected by Newton, are stable orbits whose RMS is the brute force's
-    # within 1 % (the continuation's stable branches).
+    # Brute force (60 forcing periods per step, from the previous step's state, the last 40
+    # recorded): the up sweep jumps between the steps that bracket the upper fold, the down
+    # sweep at the lower one; the settled states, corrected by Newton, are stable orbits whose
+    # RMS is the brute force's within 1 % (the continuation's stable branches). 20 periods
+    # settle: transients fall by exp(-2 pi zeta / Omega) <= 0.67 a period, e^-8 over 20;
+    # measured against 150 periods, every step's RMS within 2e-5 and the same jumps.
     def sweep(values, y):
         out, states = {}, {}
         for w in values:
-            out[w], y = OSC.steady_rms(y, w, periods=150)
+            out[w], y = OSC.steady_rms(y, w, periods=60)
             states[w] = y
         return out, states
 
@@ -83,9 +88,9 @@ def test_the_softening_jump_folds_and_its_unstable_branch():
     up_jump = max(up_grid[1:], key=lambda w: up[w] / up[round(w - 0.02, 2)])
     down_jump = max(down_grid[1:], key=lambda w: down[round(w + 0.02, 2)] / down[w])
     assert up_jump - 0.02 < high_fold < up_jump
-    # The down sweep leaves the high branch at or above the lower fold (measured at 0.54: near
-    # the fold the high orbit's basin is narrow, and a 0.02 step from the last state misses it),
-    # never below it, where the high branch does not exist.
+    # The down sweep leaves the high branch at or above the lower fold (measured at 0.44, the
+    # first step below it; near the fold the high orbit's basin is narrow, and a 0.02 step from
+    # the last state may miss it), never below it, where the high branch does not exist.
     assert low < down_jump + 0.02 + 1e-9
     for w, rms, states in (
         (0.7, up, up_states),
