@@ -175,7 +175,14 @@ def test_light_load_mesh_resonance_jumps_up_and_down_at_different_speeds(tmp_pat
     # 2950 Hz, the linear resonance of the mesh mode at 2908 Hz = 2957 rpm), 100 mesh periods
     # settled per step (5 decay times of the mode at zeta = 0.02), 40 recorded. (With the shafts
     # split half and half the loop closed at 2000-2100 rpm; the lever rule's heavier input gear
-    # carries the separating branch down to 1700 rpm.)
+    # carries the separating branch down to 1700 rpm.) Mesh periods only, no decay times of the
+    # drive-train mode (12 1/s, whose default 6 decay times were 0.5 s a step, 90 % of the simulated time):
+    # a step starts from the last one's state shifted to its speed (continued_state), so no
+    # speed transient excites that mode. Measured against the default settling: every step's
+    # RMS TE within 0.15 % but the down branch's first step past its jump (2100 rpm, still
+    # leaving the separating branch, 48 % above, a second smaller down jump; inside the 150 rpm
+    # left out below), the same up jump from 2400 and down jump from 2200 rpm, the same
+    # 2200-2400 rpm where the branches differ.
     summary = _scaled_run(
         tmp_path,
         "k",
@@ -184,6 +191,7 @@ def test_light_load_mesh_resonance_jumps_up_and_down_at_different_speeds(tmp_pat
             "bifurcation.to_rpm": 3000.0,
             "bifurcation.steps": 15,
             "bifurcation.settle_mesh_periods": 100,
+            "bifurcation.settle_time_constants": 0.0,
             "bifurcation.record_mesh_periods": 40,
         },
     )
