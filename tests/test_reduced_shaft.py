@@ -135,13 +135,17 @@ def test_every_shaft_reduced_keeps_the_energy_balance():
 @pytest.mark.slow
 def test_mesh_lines_within_one_percent_of_the_full_beam():
     # Both shaft models at one step (2e-6 s, inside the beam's stability limit), 0.05 s after
-    # 0.05 s of settling: the 1-3 fm1 and 1-3 fm2 lines of the stage sensors within 1 % of the
-    # full beam's (the issue's).
+    # 0.02 s of settling: the 1-3 fm1 and 1-3 fm2 lines of the stage sensors within 1 % of the
+    # full beam's (the issue's). The claim is the two models alike in the same run, not settled
+    # lines: both start from the same loaded static state. Measured: after 0.05 s of settling
+    # the lines within 0.35 % (3fm2; 0.26 % 1fm1, the rest below 0.14 %), after 0.02 s within
+    # 0.41 % (3fm2; 0.27 % 1fm1, the rest below 0.15 %), while the lines themselves move by up
+    # to 27 % (3fm2) between the two, alike in both models; 35 000 steps a run, not 50 000.
     runs = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for model in ("reduced", "beam"):
-            runs[model] = simulate(_config(model, **{"solver.settle_time_s": 0.05}), duration_s=0.05, time_step_s=2e-6)
+            runs[model] = simulate(_config(model, **{"solver.settle_time_s": 0.02}), duration_s=0.05, time_step_s=2e-6)
     peaks = {k: {p["label"]: p["amplitude"] for p in r.summary["spectrum_peaks"]} for k, r in runs.items()}
     for label in ("1fm1", "2fm1", "3fm1", "1fm2", "2fm2", "3fm2"):
         assert peaks["reduced"][label] == pytest.approx(peaks["beam"][label], rel=0.01), label
