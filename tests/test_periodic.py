@@ -103,14 +103,19 @@ def test_a_periodic_orbit_is_the_settled_time_integration(tmp_path):
     # The preset at 202 rpm (its operating point): the orbit found by shooting on the reference
     # against the bifurcation command's step at the same speed, Exudyn's lumped model settled
     # for 6 decay times of the slowest mode and recorded over 9 revolutions: RMS TE of both
-    # stages within 1 %, the orbit stable.
+    # stages within 1 %, the orbit stable. No settling by mesh periods, so the step settles the
+    # 6 decay times (0.17 s), not the default 200 periods of the slower mesh (1.0 s); measured:
+    # both RMS within 0.02 % of the orbit's (0.05 % after 1.0 s), the step's run 0.77 s of
+    # simulated time instead of 1.6 s.
     from gearbox_mbs.jobs import bifurcation
 
     base = load_config(None, None, None)
     rpm = 202.0
     rows, bifs, error = periodic.periodic_orbits(base, rpm, rpm + 2.0, 2.0)
     assert error is None and rows[0]["stable"]
-    step = bifurcation.run_step(bifurcation.step_config(base, rpm * math.pi / 30))
+    settled = load_config(None, None, {"bifurcation.settle_mesh_periods": 0})
+    step = bifurcation.run_step(bifurcation.step_config(settled, rpm * math.pi / 30))
+    assert step["meta"]["settle_time_s"] == pytest.approx(6.0 / step["meta"]["slowest_decay_rate_1_s"])
     assert step["meta"]["status"] == "ok"
     for k in (1, 2):
         brute = step["meta"]["stages"][f"stage{k}"]["te_rms_m"]
