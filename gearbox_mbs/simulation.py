@@ -365,9 +365,9 @@ def folded_modes(frequencies_hz, sample_rate_hz, oversampling=OVERSAMPLING) -> l
 
 def alias_check(frequencies_hz, sample_rate_hz) -> dict:
     """summary.json `aliasing`: {stored_rate_hz, folded_modes: [{mode_hz, alias_hz}],
-    clear_sample_rate_hz}; `clear_sample_rate_hz` (Hz) is the lowest output rate at which no
-    mode of `frequencies_hz` (n,) Hz folds into the band (every mode below
-    (OVERSAMPLING - 0.5) fs). Warns (AliasWarning) when a mode folds at `sample_rate_hz` (Hz)."""
+    clear_sample_rate_hz}; `clear_sample_rate_hz` (Hz) is the lowest output rate, on a 100 Hz
+    grid from `sample_rate_hz` (Hz) up, at which no mode of `frequencies_hz` (n,) Hz folds into
+    the band. Warns (AliasWarning) when a mode folds at `sample_rate_hz`."""
     folds = folded_modes(frequencies_hz, sample_rate_hz)
     clear = float(sample_rate_hz)
     if folds:
@@ -376,7 +376,6 @@ def alias_check(frequencies_hz, sample_rate_hz) -> dict:
         top = math.ceil(float(np.max(frequencies_hz)) / (OVERSAMPLING - 0.5) / 100.0) * 100.0
         steps = np.arange(math.ceil(sample_rate_hz / 100.0) * 100.0, top, 100.0)
         clear = next((float(r) for r in steps if not folded_modes(frequencies_hz, r)), top)
-    if folds:
         listed = ", ".join(f"{f:.0f} Hz to {a:.0f} Hz" for f, a in folds[:4]) + (" ..." if len(folds) > 4 else "")
         warnings.warn(
             AliasWarning(
