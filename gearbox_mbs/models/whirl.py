@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gearbox_mbs.models.base import first_order_system
 from gearbox_mbs.models.modes import RIGID_SHAPE_SHARE, rigid_body_basis, rigid_share
 
 # |kappa| below this is not a whirl: a flat ellipse of axis ratio 1:10 carrying the whole mode
@@ -97,10 +98,8 @@ def gyroscopic_modes(mass, stiffness, gyroscopic, pairs=(), min_hz=0.1) -> Gyros
     ascending in frequency, each with its whirl (module docstring). Rigid-body modes (shape in
     K's null space, as models.modes) and frequencies below `min_hz` Hz are left out."""
     m, k, g = (np.asarray(x, dtype=float) for x in (mass, stiffness, gyroscopic))
-    n = len(m)
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -np.linalg.solve(m, g)]])
-    lam, vec = np.linalg.eig(a)
-    x = vec[:n]
+    lam, vec = np.linalg.eig(first_order_system(m, k, g))
+    x = vec[: len(m)]
     up = lam.imag > 2 * math.pi * min_hz
     elastic = rigid_share(x, rigid_body_basis(k)) < RIGID_SHAPE_SHARE
     keep = np.nonzero(up & elastic)[0]
@@ -113,10 +112,7 @@ def gyroscopic_modes(mass, stiffness, gyroscopic, pairs=(), min_hz=0.1) -> Gyros
 def largest_real_part(mass, stiffness, gyroscopic) -> float:
     """max |Re lambda| / |lambda| over the non-zero eigenvalues of the undamped gyroscopic
     system (0 for a conservative one: its eigenvalues are purely imaginary)."""
-    m, k, g = (np.asarray(x, dtype=float) for x in (mass, stiffness, gyroscopic))
-    n = len(m)
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -np.linalg.solve(m, g)]])
-    lam = np.linalg.eigvals(a)
+    lam = np.linalg.eigvals(first_order_system(mass, stiffness, gyroscopic))
     size = np.abs(lam)
     big = size > 1e-6 * size.max()
     return float(np.max(np.abs(lam.real[big]) / size[big]))
