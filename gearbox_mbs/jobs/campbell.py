@@ -237,11 +237,9 @@ def critical_speeds(diagram: CampbellDiagram, crossings: list, operating_rpm=Non
     for c in crossings:
         i = int(np.argmin(np.abs(v - c["speed_rpm"])))
         j = c["mode"] - 1
-        row = {**c, "whirl": diagram.whirl[i][j], "whirl_ratio": float(diagram.whirl_ratio[i, j])}
-        if operating_rpm is not None:
-            margin = 100.0 * (c["speed_rpm"] - operating_rpm) / operating_rpm
-            row |= {"margin_percent": margin, "within_margin": abs(margin) <= 100 * SEPARATION_MARGIN}
-        out.append(row)
+        out.append({**c, "whirl": diagram.whirl[i][j], "whirl_ratio": float(diagram.whirl_ratio[i, j])})
+    if operating_rpm is not None:
+        out = sorted(crossing_margins(out, operating_rpm), key=lambda c: (c["speed_rpm"], c["mode"]))
     return out
 
 
