@@ -140,10 +140,12 @@ def mesh_report(config: GearboxConfig, stage_number: int, loaded=None, operating
         report["iso6336"] = iso_stiffness(
             stage, f"stage[{stage_number - 1}]", tangential_force_n=torque / g.gear1.pitch_radius_m
         )
-    report.update(lubrication_report(config, stage_number, operating, loaded))
+    # The unworn mesh at the operating point, built once for the friction and the face load.
+    unworn = stage_mesh(config, stage_number - 1, operating, None) if operating is not None else None
+    report.update(lubrication_report(config, stage_number, operating, loaded, unworn=unworn))
     report["face_load"] = None
-    if operating is not None:
-        report["face_load"] = face_load_summary(stage_mesh(config, stage_number - 1, operating, None))
+    if unworn is not None:
+        report["face_load"] = face_load_summary(unworn)
     elif loaded is not None:
         report["face_load"] = face_load_summary(loaded["_unworn_mesh"])
     return report
@@ -224,17 +226,20 @@ def backlash_report(stage: StageConfig) -> dict:
     }
 
 
-def lubrication_report(config: GearboxConfig, stage_number: int, operating=None, loaded=None) -> dict:
+def lubrication_report(config: GearboxConfig, stage_number: int, operating=None, loaded=None, unworn=None) -> dict:
     """{"operating_point", "friction", "friction_worn", "hertz"} of the stage (module docstring).
 
     `operating` (OperatingPoint) wins over the dynamics operating point in `loaded`; with
     neither, friction and hertz are None and "operating_point_note" says why. `friction_worn`
-    (same keys as `friction`) is there only where the config wears this stage.
+    (same keys as `friction`) is there only where the config wears this stage. `unworn`: the
+    stage's unworn StageMesh at `operating` when the caller has built it already.
     """
     worn = None
     if operating is not None:
         source = "--torque-nm / --speed-rpm"
-        table = stage_mesh(config, stage_number - 1, operating, None).table
+        if unworn is None:
+            unworn = stage_mesh(config, stage_number - 1, operating, None)
+        table = unworn.table
         if _worn_stage(config, stage_number):
             worn = stage_mesh(config, stage_number - 1, operating, config.wear).table
     elif loaded is not None:
